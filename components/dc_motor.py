@@ -1,0 +1,67 @@
+"""Armature-controlled DC motor with its torque-mode drive (seed 002 eq. 1-2, Table 1).
+
+Coupling to the arm, chosen so that no algebraic loop appears between motor and mechanics:
+the motor *gives torque and takes shaft speed*. Its electrical part (eq. 1) is integrated here;
+its mechanical part (eq. 2: rotor inertia J and viscous friction f) is carried by the Delta
+mechanics, whose joint inertia and friction include them (``DeltaRobot.rotor_inertia``,
+``DeltaRobot.rotor_friction``), because the rotor turns with the upper arm (direct drive). The
+torque output depends on the current only (a state), so no output of the motor depends
+directly on the speed it takes in: the loop motor -> arm -> motor is broken by state.
+
+The drive is a voltage amplifier with back-EMF compensation: it turns the controller's torque
+command into the armature voltage whose steady-state current gives that torque,
+
+    u_A = sat(R tau_ref / Kt + Ke omega, +-u_max),
+
+so that with the speed held, i -> tau_ref / Kt with the electrical time constant L/R.
+
+Electrical update. L/R = 53 us is far below a 1 ms communication step, so explicit Euler at
+the step diverges (h R / L = 19). The current equation is linear with u_A and omega held over
+the step, so it is integrated exactly (zero-order hold):
+
+    i(t + h) = i_ss + (i(t) - i_ss) exp(-R h / L),   i_ss = (u_A - Ke omega) / R,
+
+stable and exact at any step size.
+"""
+
+import math
+
+import numpy as np
+
+from .ports import Block, Port
+
+
+class DcMotor(Block):
+    """DC motor electrical dynamics and torque-mode drive, one joint."""
+
+    PORTS = (
+        Port("R", "parameter", "Ohm", 3.4, "Armature resistance (Table 1)", min=1e-9),
+        Port("L", "parameter", "H", 1.8e-4, "Armature inductance (Table 1)", min=1e-12),
+        Port("Kt", "parameter", "N.m/A", 1.0, "Torque constant (Table 1)", min=1e-9),
+        Port("Ke", "parameter", "V.s/rad", 1.0, "Back-EMF constant (Table 1)", min=0.0),
+        Port("u_max", "parameter", "V", 1000.0,
+             "Drive voltage limit (seed 002 gives none: the default does not bind)", min=0.0),
+        Port("i_start", "parameter", "A", 0.0, "Armature current at the start time"),
+        Port("tau_ref", "input", "N.m", 0.0, "Torque command from the controller"),
+        Port("omega", "input", "rad/s", 0.0, "Shaft speed (the joint speed, direct drive)"),
+        Port("tau", "output", "N.m", 0.0, "Electromagnetic torque Kt i applied to the joint"),
+        Port("i", "output", "A", 0.0, "Armature current"),
+        Port("u_A", "output", "V", 0.0, "Armature voltage set by the drive",
+             depends_on=("tau_ref", "omega")),
+    )
+
+    def _initialize(self, t0, u):
+        self.current = float(self.i_start)
+
+    def voltage(self, u):
+        """Drive law: armature voltage for the torque command and speed ``u``."""
+        tau_ref, omega = u[0], u[1]
+        v = self.R * tau_ref / self.Kt + self.Ke * omega
+        return min(max(v, -self.u_max), self.u_max)
+
+    def output(self, t, u):
+        return np.array([self.Kt * self.current, self.current, self.voltage(u)])
+
+    def advance(self, t, h, u):
+        i_ss = (self.voltage(u) - self.Ke * u[1]) / self.R
+        self.current = i_ss + (self.current - i_ss) * math.exp(-self.R * h / self.L)

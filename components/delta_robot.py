@@ -1,0 +1,90 @@
+"""Delta robot mechanics as a block: rigid-body dynamics of seed 002 eq. 3-17 with the rotors.
+
+    M(q) qdd + C(q, qd) qd + f qd + tau_g(q) = tau_m - tau_D
+
+M, C and tau_g are in :mod:`components.delta_dynamics`; M includes the motor rotor inertia and
+f is the rotor friction (Table 1), since the motor block carries only the electrical part.
+Inputs are held over the communication step (zero-order hold) and the state is integrated
+with classical fourth-order Runge-Kutta on ``substeps`` equal sub-steps.
+
+The initial configuration is given as a plate position (the trajectory's start point), turned
+into joint angles by the inverse kinematics, with the robot at rest.
+"""
+
+import numpy as np
+
+from .delta_dynamics import DeltaInertia, state_derivative
+from .delta_kinematics import DeltaGeometry, forward_kinematics, inverse_kinematics
+from .errors import ParameterError
+from .ports import Block, Port, indexed
+
+
+class DeltaRobot(Block):
+    """Three-arm Delta parallel robot: joint torques in, joint and plate motion out."""
+
+    PORTS = (
+        Port("upper_arm", "parameter", "m", 0.175, "Upper arm length L_A (Table 2)", min=1e-6),
+        Port("forearm", "parameter", "m", 0.25, "Forearm length L_B (Table 2)", min=1e-6),
+        Port("base_radius", "parameter", "m", 0.07, "Fixed base radius (Table 2)", min=1e-6),
+        Port("plate_radius", "parameter", "m", 0.09, "Moving plate radius (Table 2)", min=1e-6),
+        Port("m_upper_arm", "parameter", "kg", 0.046, "Mass of each upper arm (Table 2)", min=0.0),
+        Port("m_forearm", "parameter", "kg", 0.082, "Mass of each forearm (Table 2)", min=0.0),
+        Port("m_elbow", "parameter", "kg", 0.048, "Mass of each elbow connector (Table 2)", min=0.0),
+        Port("m_plate", "parameter", "kg", 0.317, "Mass of the moving plate (Table 2)", min=1e-9),
+        Port("m_load", "parameter", "kg", 0.0, "Payload carried by the plate", min=0.0),
+        Port("forearm_split", "parameter", "1", 2.0 / 3.0,
+             "Share r of the forearm mass lumped at the elbow (seed 002)", min=0.0, max=1.0),
+        Port("gravity", "parameter", "m/s2", 9.81, "Gravitational acceleration", min=0.0),
+        Port("rotor_inertia", "parameter", "kg.m2", 0.0443, "Motor rotor inertia J (Table 1)", min=0.0),
+        Port("rotor_friction", "parameter", "N.m.s/rad", 0.01859,
+             "Motor viscous friction f (Table 1)", min=0.0),
+        Port("substeps", "parameter", "1", 2, "RK4 sub-steps per communication step",
+             type="Integer", min=1, max=10000),
+        Port("x_start", "parameter", "m", 0.05, "Initial plate position x"),
+        Port("y_start", "parameter", "m", 0.0, "Initial plate position y"),
+        Port("z_start", "parameter", "m", -0.35, "Initial plate position z"),
+    ) + (
+        indexed("tau", "input", unit="N.m", description="Motor torque on joint {i}")
+        + indexed("tau_d", "input", unit="N.m", description="Disturbance torque on joint {i} (opposes tau)")
+        + indexed("q", "output", unit="rad", description="Angle of joint {i} from the horizontal, down positive")
+        + indexed("qd", "output", unit="rad/s", description="Speed of joint {i}")
+        + (Port("x", "output", "m", 0.0, "Plate position x"),
+           Port("y", "output", "m", 0.0, "Plate position y"),
+           Port("z", "output", "m", 0.0, "Plate position z"))
+    )
+
+    def _initialize(self, t0, u):
+        if int(self.substeps) != self.substeps or self.substeps < 1:
+            raise ParameterError(f"parameter substeps = {self.substeps!r} is not a whole number >= 1", "substeps")
+        self.geometry = DeltaGeometry(self.upper_arm, self.forearm, self.base_radius, self.plate_radius)
+        self.inertia = DeltaInertia(
+            m_upper_arm=self.m_upper_arm, m_forearm=self.m_forearm, m_elbow=self.m_elbow,
+            m_plate=self.m_plate, m_load=self.m_load, forearm_split=self.forearm_split,
+            gravity=self.gravity, rotor_inertia=self.rotor_inertia, rotor_friction=self.rotor_friction)
+        q0 = inverse_kinematics(self.geometry, np.array([self.x_start, self.y_start, self.z_start]))
+        self.state = np.concatenate((q0, np.zeros(3)))
+        self._update_plate()
+
+    def _update_plate(self):
+        self.plate = forward_kinematics(self.geometry, self.state[:3])
+
+    def output(self, t, u):
+        return np.concatenate((self.state, self.plate))
+
+    def derivative(self, x, tau):
+        return state_derivative(self.geometry, self.inertia, x, tau)
+
+    def advance(self, t, h, u):
+        tau = u[0:3] - u[3:6]
+        n = int(self.substeps)
+        dt = h / n
+        x = self.state
+        f = self.derivative
+        for _ in range(n):
+            k1 = f(x, tau)
+            k2 = f(x + 0.5 * dt * k1, tau)
+            k3 = f(x + 0.5 * dt * k2, tau)
+            k4 = f(x + dt * k3, tau)
+            x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        self.state = x
+        self._update_plate()

@@ -1,0 +1,44 @@
+"""The port contract every joint-space controller shares.
+
+Inputs: the desired joint trajectory (q_d, qd_d, qdd_d) and the measured or estimated joint
+state (q, qd); output: the joint torque command tau. Swapping one controller for another is a
+change of ``source=`` in the ``.ssd``: the connections stay the same. An observer slots in
+between the mechanics (or the encoder) and the controller's q, qd inputs.
+"""
+
+import numpy as np
+
+from .ports import Block, indexed
+
+_ALL = ("q_d_{i}", "qd_d_{i}", "qdd_d_{i}", "q_{i}", "qd_{i}")
+
+CONTRACT = (
+    indexed("q_d", "input", unit="rad", description="Desired angle of joint {i}")
+    + indexed("qd_d", "input", unit="rad/s", description="Desired speed of joint {i}")
+    + indexed("qdd_d", "input", unit="rad/s2", description="Desired acceleration of joint {i}")
+    + indexed("q", "input", unit="rad", description="Measured or estimated angle of joint {i}")
+    + indexed("qd", "input", unit="rad/s", description="Measured or estimated speed of joint {i}")
+    + indexed("tau", "output", unit="N.m", description="Torque command of joint {i}",
+              depends_on=_ALL)
+)
+
+
+class JointController(Block):
+    """Base of the joint-space controllers: unpacks the contract's inputs.
+
+    Subclasses set ``PORTS = <their parameters> + CONTRACT`` and implement :meth:`law`.
+    Every output may depend on every input: the master treats a controller as direct
+    feedthrough, which is what a sampled control law is.
+    """
+
+    @staticmethod
+    def split(u):
+        """``(q_d, qd_d, qdd_d, q, qd)`` views of the input array."""
+        return u[0:3], u[3:6], u[6:9], u[9:12], u[12:15]
+
+    def output(self, t, u):
+        tau = self.law(t, *self.split(u))
+        return np.clip(tau, -self.tau_max, self.tau_max)
+
+    def law(self, t, q_d, qd_d, qdd_d, q, qd):
+        raise NotImplementedError

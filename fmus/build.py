@@ -1,0 +1,269 @@
+"""Build every FMU of this folder with pythonfmu and complete its model description.
+
+An FMU is any module here that binds ``MODEL`` to a :class:`components.ports.Block` subclass.
+The build writes its pythonfmu script from :data:`SCRIPT` (a class named after the model that
+derives directly from ``Fmi2Slave`` and delegates to :class:`fmus.adapter.BlockAdapter`). Each
+FMU carries the code it needs under ``resources/``: the script, the ``fmus`` modules (not this
+build) and the whole ``components`` package, so it runs without this checkout.
+
+pythonfmu 0.7.0 writes no units and only ``<Outputs>`` in ``ModelStructure``, so the FMU it
+builds fails ``fmpy.validation``. From the block's port table this build adds:
+
+- ``UnitDefinitions`` (SI base-unit exponents) and the ``unit`` of every Real variable;
+- ``min``/``max`` of the variables that have a physical range;
+- ``Outputs`` with their dependencies (the inputs each output depends on directly), which the
+  master uses to order the resolution of outputs at each communication point and to refuse
+  algebraic loops;
+- ``InitialUnknowns`` (every output is calculated at initialization, from the parameters and
+  its feedthrough inputs).
+
+The result is checked with ``fmpy.validation.validate_fmu``. Builds are skipped when the FMU
+is newer than a hash of everything it is built from.
+"""
+
+import argparse
+import hashlib
+import importlib
+import inspect
+import os
+import pkgutil
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+from lxml import etree
+
+import pythonfmu
+
+from components.ports import Block
+
+HERE = Path(__file__).resolve().parent
+COMPONENTS = HERE.parent / "components"
+NOT_SCRIPTS = {"__init__", "adapter", "build"}
+
+#: SI base-unit exponents of every unit a port table may use (FMI 2.0 ``BaseUnit``).
+SI_UNITS = {
+    "1": {},
+    "s": {"s": 1},
+    "m": {"m": 1},
+    "kg": {"kg": 1},
+    "A": {"A": 1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "kg.m2": {"kg": 1, "m": 2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1},
+    "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
+    "V.s/rad": {"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1},
+    "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
+    "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
+    "1/s": {"s": -1},
+}
+
+
+class BuildError(RuntimeError):
+    """An FMU could not be built or does not validate; the message names the FMU."""
+
+
+def default_build_dir():
+    """``$DELTACOSIM_FMU_DIR`` or ``build/fmus`` beside this checkout's ``fmus`` folder."""
+    env = os.environ.get("DELTACOSIM_FMU_DIR")
+    return Path(env) if env else HERE.parent / "build" / "fmus"
+
+
+SCRIPT = '''"""{model} FMU: written by fmus.build from fmus/{module}.py (do not edit)."""
+
+from pythonfmu import Fmi2Slave
+from pythonfmu.default_experiment import DefaultExperiment
+
+from fmus.adapter import BlockAdapter
+from fmus.{module} import MODEL
+
+
+class {model}(Fmi2Slave):
+    author = "deltacosim"
+    license = "BSD-2-Clause"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1e-3)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._adapter = BlockAdapter(self, MODEL)
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._adapter.setup_experiment(start_time, stop_time, tolerance)
+
+    def enter_initialization_mode(self):
+        self._adapter.enter_initialization_mode()
+
+    def exit_initialization_mode(self):
+        self._adapter.exit_initialization_mode()
+
+    def do_step(self, current_time, step_size):
+        return self._adapter.do_step(current_time, step_size)
+'''
+
+
+def fmu_models():
+    """``{model name: (fmus module name, Block subclass)}`` for every FMU module here."""
+    found = {}
+    for info in sorted(pkgutil.iter_modules([str(HERE)]), key=lambda i: i.name):
+        if info.name in NOT_SCRIPTS:
+            continue
+        module = importlib.import_module(f"fmus.{info.name}")
+        model = getattr(module, "MODEL", None)
+        if inspect.isclass(model) and issubclass(model, Block):
+            found[model.__name__] = (info.name, model)
+    return found
+
+
+def _source_hash(module):
+    h = hashlib.sha256(pythonfmu.__version__.encode())
+    files = [HERE / f"{module}.py", HERE / "adapter.py", HERE / "build.py"] + sorted(COMPONENTS.rglob("*.py"))
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _stage(tmp, name, module):
+    """The script and the packages an FMU carries: ``fmus`` (adapter and model) and ``components``."""
+    stage = Path(tmp) / "stage"
+    (stage / "fmus").mkdir(parents=True)
+    (stage / "fmus" / "__init__.py").write_text('"""FMU adapter layer (bundled copy)."""\n')
+    shutil.copy2(HERE / "adapter.py", stage / "fmus" / "adapter.py")
+    shutil.copy2(HERE / f"{module}.py", stage / "fmus" / f"{module}.py")
+    shutil.copytree(COMPONENTS, stage / "components", ignore=shutil.ignore_patterns("__pycache__"))
+    script = stage / f"{module}_fmu.py"
+    script.write_text(SCRIPT.format(model=name, module=module))
+    return script, [stage / "fmus", stage / "components"]
+
+
+def complete_model_description(xml_bytes, block):
+    """Add units, ranges, output dependencies and initial unknowns from ``block``'s port table."""
+    root = etree.fromstring(xml_bytes, etree.XMLParser(remove_blank_text=True))
+    variables = root.find("ModelVariables")
+    svs = variables.findall("ScalarVariable")
+    index = {sv.get("name"): k + 1 for k, sv in enumerate(svs)}
+    ports = {p.name: p for p in block.PORTS}
+    missing = set(ports) - set(index)
+    if missing:
+        raise BuildError(f"{block.__name__}: ports {sorted(missing)} not in the model description")
+
+    used_units = []
+    for sv in svs:
+        port = ports[sv.get("name")]
+        typed = sv[0]
+        if port.type == "Real":
+            if port.unit not in SI_UNITS:
+                raise BuildError(f"{block.__name__}.{port.name}: unit {port.unit!r} is not in fmus.build.SI_UNITS")
+            typed.set("unit", port.unit)
+            if port.unit not in used_units:
+                used_units.append(port.unit)
+        if port.type in ("Real", "Integer"):
+            if port.min is not None:
+                typed.set("min", repr(port.min) if port.type == "Real" else str(int(port.min)))
+            if port.max is not None:
+                typed.set("max", repr(port.max) if port.type == "Real" else str(int(port.max)))
+        if port.type == "Real" and port.causality != "output" and port.start is not None:
+            typed.set("start", repr(float(port.start)))
+        if port.causality == "parameter":
+            sv.set("initial", "exact")
+
+    units = etree.Element("UnitDefinitions")
+    for name in used_units:
+        unit = etree.SubElement(units, "Unit", name=name)
+        base = etree.SubElement(unit, "BaseUnit")
+        for k, v in SI_UNITS[name].items():
+            base.set(k, str(v))
+    root.find("CoSimulation").addnext(units)
+
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    parameters = [index[p.name] for p in block.PARAMETERS]
+    if block.OUTPUTS:
+        outputs = etree.SubElement(structure, "Outputs")
+        initial = etree.SubElement(structure, "InitialUnknowns")
+        for p in block.OUTPUTS:
+            deps = [index[d] for d in p.depends_on]
+            etree.SubElement(outputs, "Unknown", index=str(index[p.name]),
+                             dependencies=" ".join(map(str, deps)),
+                             dependenciesKind=" ".join(["dependent"] * len(deps)))
+        for p in sorted(block.OUTPUTS, key=lambda p: index[p.name]):
+            deps = sorted(parameters + [index[d] for d in p.depends_on])
+            etree.SubElement(initial, "Unknown", index=str(index[p.name]),
+                             dependencies=" ".join(map(str, deps)),
+                             dependenciesKind=" ".join(["dependent"] * len(deps)))
+    return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+
+
+def build_fmu(name, module, model, out_dir, force=False):
+    """Build one FMU into ``out_dir``; return its path (unchanged if already up to date)."""
+    from fmpy.validation import validate_fmu
+    from pythonfmu.builder import FmuBuilder
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    target = out_dir / f"{name}.fmu"
+    stamp = out_dir / f"{name}.fmu.sha256"
+    digest = _source_hash(module)
+    if not force and target.exists() and stamp.exists() and stamp.read_text() == digest:
+        return target
+
+    with tempfile.TemporaryDirectory(prefix="deltacosim_build_") as tmp:
+        script, packages = _stage(tmp, name, module)
+        raw = FmuBuilder.build_FMU(script, dest=Path(tmp) / "raw", project_files=packages,
+                                   canHandleVariableCommunicationStepSize=True)
+        sys.modules.pop(script.stem, None)
+        partial = Path(tmp) / f"{name}.fmu"
+        with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zout:
+            for item in zin.infolist():
+                data = zin.read(item)
+                if item.filename == "modelDescription.xml":
+                    data = complete_model_description(data, model)
+                zout.writestr(item, data)
+        problems = validate_fmu(str(partial))
+        if problems:
+            raise BuildError(f"{name}.fmu does not validate: " + "; ".join(problems))
+        shutil.move(str(partial), target)
+    stamp.write_text(digest)
+    return target
+
+
+def build_all(out_dir=None, force=False, names=None):
+    """Build every FMU (or those in ``names``); return ``{model name: path}``."""
+    out_dir = Path(out_dir) if out_dir else default_build_dir()
+    models = fmu_models()
+    if names:
+        unknown = set(names) - set(models)
+        if unknown:
+            raise BuildError(f"no FMU module defines {sorted(unknown)}; known: {sorted(models)}")
+        models = {n: models[n] for n in names}
+    return {name: build_fmu(name, module, model, out_dir, force)
+            for name, (module, model) in models.items()}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m fmus.build", description=__doc__.splitlines()[0])
+    parser.add_argument("names", nargs="*", help="model names (default: all)")
+    parser.add_argument("--out", type=Path, default=None, help="output folder (default: build/fmus)")
+    parser.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    args = parser.parse_args(argv)
+    try:
+        for name, path in build_all(args.out, args.force, args.names).items():
+            print(f"{name}: {path}")
+    except BuildError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

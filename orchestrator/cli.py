@@ -1,0 +1,160 @@
+"""The ``deltacosim`` command line.
+
+Every failure the tool knows about is one line on stderr naming the file, component or variable,
+and a non-zero exit: 1 for a failed run or bad input, 2 for bad usage (argparse).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _value(text):
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    return text
+
+
+def _overrides(items):
+    out = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        if not sep or "." not in key:
+            raise SystemExit(f"deltacosim: error: --set takes component.variable=value, not {item!r}")
+        out[key.strip()] = _value(value.strip())
+    return out
+
+
+def cmd_build(args):
+    from fmus.build import build_all
+
+    for name, path in build_all(args.out, args.force, args.names).items():
+        print(f"{name}: {path}")
+    return 0
+
+
+def cmd_run(args):
+    from .metrics import format_metrics
+    from .run import simulate
+
+    out = args.out
+    if out is None:
+        stem = Path(args.source).stem if Path(args.source).suffix else Path(args.source).name
+        out = Path("results") / stem
+    try:
+        result = simulate(args.source, step=args.step, stop=args.stop, algorithm=args.algorithm,
+                          parameters=_overrides(args.set), out_dir=out,
+                          fmu_dirs=args.fmu_dir or None, in_process=args.in_process,
+                          progress=not args.quiet, plot=not args.no_plot)
+    except BaseException:
+        partial = Path(out) / "results.csv"
+        if partial.exists():
+            print(f"deltacosim: results up to the failure written to {partial} "
+                  f"(see {Path(out) / 'metadata.json'})", file=sys.stderr)
+        raise
+    meta = result.meta
+    print(f"{result.system}: {meta['steps']} steps of {meta['step']} s ({meta['algorithm']}), "
+          f"{meta['elapsed_s']} s wall")
+    print(format_metrics(result.metrics))
+    for kind, path in result.files.items():
+        print(f"{kind}: {path}")
+    return 0
+
+
+def cmd_validate(args):
+    from . import ssp
+
+    bad = 0
+    for f in args.files:
+        path = Path(f)
+        if path.suffix == ".fmu":
+            from fmpy.validation import validate_fmu
+
+            problems = validate_fmu(str(path))
+        else:
+            problems = ssp.validate(path)
+        for p in problems:
+            print(f"{path}: {p}")
+        if not problems:
+            print(f"{path}: valid")
+        bad += bool(problems)
+    return 1 if bad else 0
+
+
+def cmd_export(args):
+    from . import ssp
+    from .run import default_fmu_dirs, resolve_fmu
+
+    structure = ssp.read_ssd(args.ssd)
+    dirs = args.fmu_dir or default_fmu_dirs()
+    fmus = {c.source: resolve_fmu(structure, c, dirs) for c in structure.components}
+    out = args.out or Path("build") / (Path(args.ssd).stem + ".ssp")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    ssp.pack_ssp(args.ssd, out, fmus)
+    print(out)
+    return 0
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="deltacosim", description="FMI 2.0 co-simulation of a Delta robot, "
+                                "wired by SSP 1.0.")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    b = sub.add_parser("build", help="build the FMUs (skips those already up to date)")
+    b.add_argument("names", nargs="*", help="model names (default: all)")
+    b.add_argument("--out", type=Path, help="output folder (default: build/fmus)")
+    b.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    b.set_defaults(func=cmd_build)
+
+    r = sub.add_parser("run", help="run a system (.ssd, folder, or .ssp)")
+    r.add_argument("source")
+    r.add_argument("--step", type=float, help="communication step [s] (default: the system's)")
+    r.add_argument("--stop", type=float, help="stop time [s] (default: the system's)")
+    r.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"))
+    r.add_argument("--set", action="append", metavar="COMP.VAR=VALUE", help="override a parameter")
+    r.add_argument("--out", type=Path, help="output folder (default: results/<system>)")
+    r.add_argument("--fmu-dir", action="append", type=Path, help="where to look for FMUs")
+    r.add_argument("--in-process", action="store_true", help="run our components without FMI")
+    r.add_argument("--no-plot", action="store_true")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(func=cmd_run)
+
+    v = sub.add_parser("validate", help="validate .ssd, .ssv and .fmu files")
+    v.add_argument("files", nargs="+")
+    v.set_defaults(func=cmd_validate)
+
+    e = sub.add_parser("export", help="pack a system and its FMUs into a self-contained .ssp")
+    e.add_argument("ssd", type=Path)
+    e.add_argument("--out", type=Path)
+    e.add_argument("--fmu-dir", action="append", type=Path)
+    e.set_defaults(func=cmd_export)
+    return p
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    from components.errors import ComponentError
+    from fmus.build import BuildError
+
+    from .errors import CosimError
+
+    try:
+        return args.func(args)
+    except (CosimError, ComponentError, BuildError) as e:
+        print(f"deltacosim: error: {e}", file=sys.stderr)
+        return 1
+    except FileNotFoundError as e:
+        print(f"deltacosim: error: {e.filename}: no such file", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("deltacosim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

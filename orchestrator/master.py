@@ -1,0 +1,175 @@
+"""The master algorithm: fixed-step co-simulation of a :class:`orchestrator.system.System`.
+
+Time is counted in steps, never accumulated: t_k = t0 + k h (libcosim, FMPy's simulateCS).
+
+All outputs of all slaves live in one float64 array, the *output cache*; each slave's outputs
+are one contiguous slice of it, read with one batched ``fmi2GetReal``. Each slave's inputs are
+gathered from the cache with one prepared index array (and an affine transformation where a
+connection has one) and written with one batched ``fmi2SetReal``. No names or dicts are looked
+up in the per-step loop.
+
+Algorithms (selectable, :data:`ALGORITHMS`):
+
+- **Gauss-Seidel**: the slaves are stepped one after the other in the system's order; each
+  takes its inputs from the cache as it is, so a slave stepped after its source sees the
+  source's output at t_{k+1}.
+- **Jacobi**: every slave takes its inputs at t_k, then all are stepped.
+
+After the step, outputs with direct feedthrough are *resolved* at t_{k+1}: the slaves that
+have them take their inputs again in dependency order and are read again, so the recorded
+values and the inputs of the next step are consistent at each communication point.
+
+Initialization applies the parameter bindings and start values, enters initialization mode,
+propagates outputs through the connections in dependency order, exits, and resolves once more.
+
+Observers (a recorder, a progress bar) are called after initialization and after every step
+with the time and the cache; they read, never write.
+"""
+
+import numpy as np
+
+from .errors import CosimError, FmuError
+
+ALGORITHMS = ("gauss-seidel", "jacobi")
+
+
+class Master:
+    """Runs one system from ``start`` to ``stop`` with the fixed step ``step``.
+
+    Parameters
+    ----------
+    system : orchestrator.system.System
+    step, start, stop : float
+        Communication step and time interval [s]. The number of steps is
+        ``round((stop - start) / step)``; it must be a whole number to within 1e-9.
+    algorithm : {'gauss-seidel', 'jacobi'}
+    observers : sequence
+        Objects with ``started(master)``, ``observe(k, t, cache)`` and ``finished(master, error)``.
+    """
+
+    def __init__(self, system, step, start, stop, algorithm="gauss-seidel", observers=()):
+        if algorithm not in ALGORITHMS:
+            raise CosimError(f"unknown algorithm {algorithm!r}; choose one of {ALGORITHMS}")
+        if not (step > 0 and np.isfinite(step)):
+            raise CosimError(f"step size {step!r} must be finite and > 0")
+        if not stop > start:
+            raise CosimError(f"stop time {stop!r} must be after the start time {start!r}")
+        n = (stop - start) / step
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            raise CosimError(f"the interval {start}..{stop} s is not a whole number of steps of {step} s")
+        self.system = system
+        self.step = float(step)
+        self.start = float(start)
+        self.stop = float(stop)
+        self.n_steps = int(round(n))
+        self.algorithm = algorithm
+        self.observers = list(observers)
+        self.cache = np.zeros(len(system.columns))
+        self.k = 0
+        self.time = self.start
+        w = system.wiring
+        order = system.gauss_seidel_order if algorithm == "gauss-seidel" else tuple(system.slaves)
+        self._step_order = [w[n] for n in order]
+        self._resolve_order = [w[n] for n in system.resolution_order]
+        self._instantiated = []
+
+    # -- the inner loop ------------------------------------------------------------------------
+
+    def _set_inputs(self, w, t):
+        if len(w.in_vrs):
+            vals = w.in_values
+            np.take(self.cache, w.in_src, out=vals)
+            if w.affine:
+                vals *= w.in_factor
+                vals += w.in_offset
+            w.slave.set_real(w.in_vrs, vals, t)
+
+    def _get_outputs(self, w, t):
+        if len(w.out_vrs):
+            buf = self.cache[w.out_slice]
+            w.slave.get_real(w.out_vrs, buf, t)
+
+    def _resolve(self, t):
+        for w in self._resolve_order:
+            self._set_inputs(w, t)
+            self._get_outputs(w, t)
+
+    def do_step(self):
+        """Advance every slave from t_k to t_{k+1}."""
+        t, h = self.time, self.step
+        if self.algorithm == "gauss-seidel":
+            for w in self._step_order:
+                self._set_inputs(w, t)
+                w.slave.do_step(t, h)
+                self._get_outputs(w, t + h)
+        else:
+            for w in self._step_order:
+                self._set_inputs(w, t)
+            for w in self._step_order:
+                w.slave.do_step(t, h)
+            for w in self._step_order:
+                self._get_outputs(w, t + h)
+        self.k += 1
+        self.time = self.start + self.k * h
+        self._resolve(self.time)
+
+    # -- life cycle ----------------------------------------------------------------------------
+
+    def initialize(self):
+        """Instantiate, apply parameters and start values, initialize and propagate outputs."""
+        system = self.system
+        for name, slave in system.slaves.items():
+            slave.instantiate()
+            self._instantiated.append(slave)
+            slave.setup_experiment(self.start, self.stop)
+            for var, value in system.parameters.get(name, {}).items():
+                slave.set_start(var, value)
+        for slave in system.slaves.values():
+            slave.enter_initialization_mode()
+        wirings = list(system.wiring.values())
+        # Outputs in dependency order: every slave's, then those with feedthrough again in
+        # order; then every input from them, so that initialization ends consistent.
+        for w in wirings:
+            self._get_outputs(w, self.start)
+        self._resolve(self.start)
+        for w in wirings:
+            self._set_inputs(w, self.start)
+        for slave in system.slaves.values():
+            slave.exit_initialization_mode()
+        for w in wirings:
+            self._get_outputs(w, self.start)
+        self._resolve(self.start)
+
+    def run(self):
+        """Initialize, step to the stop time, terminate. Observers see every step.
+
+        On failure, the observers are told where it stopped (so that what was recorded is
+        written), every instance is freed, and the error is raised again.
+        """
+        error = None
+        try:
+            for ob in self.observers:
+                ob.started(self)
+            self.initialize()
+            for ob in self.observers:
+                ob.observe(0, self.time, self.cache)
+            for _ in range(self.n_steps):
+                self.do_step()
+                for ob in self.observers:
+                    ob.observe(self.k, self.time, self.cache)
+        except BaseException as e:
+            error = e
+            raise
+        finally:
+            self._release()
+            for ob in self.observers:
+                ob.finished(self, error)
+
+    def _release(self):
+        for slave in self._instantiated:
+            try:
+                slave.terminate()
+            except FmuError:
+                pass
+            slave.free()
+        self._instantiated = []

@@ -1,0 +1,221 @@
+"""Run a system description end to end: the function behind ``deltacosim run``.
+
+:func:`simulate` is a plain function with no global state: it takes a system (``.ssd``, a
+folder holding ``SystemStructure.ssd``, or an ``.ssp`` archive) and parameter overrides, and
+returns a :class:`RunResult` with the recorded table and the tracking metrics. It can run
+inside a Dask worker as it is.
+
+When the run fails mid-way, what was recorded up to the failure is still written, and the
+metadata says where it stopped and why; the error is then raised again.
+"""
+
+import hashlib
+import json
+import platform
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import ssp
+from .errors import CosimError, SspError
+from .master import Master
+from .metrics import tracking_metrics
+from .recorder import Progress, Recorder
+from .system import Link, System
+
+FMU_MIME = "application/x-fmu-sharedlibrary"
+
+
+def default_fmu_dirs():
+    """Where FMUs named by a system's ``source`` are looked for when not beside the file."""
+    from fmus.build import default_build_dir
+
+    return [default_build_dir()]
+
+
+def resolve_fmu(structure, component, fmu_dirs):
+    """The ``.fmu`` file of ``component``: its ``source`` beside the .ssd, else by name in ``fmu_dirs``."""
+    beside = structure.source_path(component.name)
+    if beside.is_file():
+        return beside
+    tried = [str(beside)]
+    for d in fmu_dirs or ():
+        candidate = Path(d) / Path(component.source).name
+        if candidate.is_file():
+            return candidate
+        tried.append(str(candidate))
+    raise SspError(f"FMU '{component.source}' not found (looked at {', '.join(tried)}); "
+                   f"build our FMUs with `deltacosim build`", path=structure.path, component=component.name)
+
+
+def make_slave(structure, component, fmu_dirs, in_process=False):
+    """A slave for ``component``: the FMU, or (``in_process``) the block behind one of ours."""
+    from .slaves import BlockSlave, FmuSlave
+
+    if component.type != FMU_MIME:
+        raise SspError(f"component type {component.type!r} is not supported (FMUs only)",
+                       path=structure.path, component=component.name)
+    path = resolve_fmu(structure, component, fmu_dirs)
+    if not in_process:
+        return FmuSlave(component.name, path)
+    from fmpy import read_model_description
+    from fmus.build import fmu_models
+
+    model_name = read_model_description(str(path), validate=False).modelName
+    models = fmu_models()
+    if model_name not in models:
+        raise SspError(f"in-process mode runs our own FMUs only; {path.name} ({model_name}) is not one",
+                       path=structure.path, component=component.name)
+    slave = BlockSlave(component.name, models[model_name][1])
+    slave.path = path
+    return slave
+
+
+def build_system(structure, fmu_dirs=None, in_process=False, overrides=None):
+    """Slaves, links and parameters of a parsed structure, checked; returns a :class:`System`."""
+    slaves = {c.name: make_slave(structure, c, fmu_dirs, in_process) for c in structure.components}
+    links = []
+    for c in structure.connections:
+        if c.start_element is None or c.end_element is None:
+            raise SspError(f"connection {c}: connections to the system's own connectors are not supported yet",
+                           path=structure.path)
+        t = c.transformation
+        links.append(Link(c.start_element, c.start_connector, c.end_element, c.end_connector,
+                          t.factor if t else 1.0, t.offset if t else 0.0))
+    # Declared connectors must exist in the FMU with the same causality.
+    problems = []
+    for comp in structure.components:
+        variables = slaves[comp.name].variables
+        for con in comp.connectors:
+            v = variables.get(con.name)
+            if v is None:
+                problems.append(f"connector '{comp.name}.{con.name}' is not a variable of "
+                                f"{Path(comp.source).name}")
+            elif con.kind in ("input", "output", "parameter") and v.causality != con.kind:
+                problems.append(f"connector '{comp.name}.{con.name}' is declared {con.kind} but the FMU "
+                                f"has it as {v.causality}")
+    if problems:
+        raise SspError("; ".join(problems), path=structure.path)
+    parameters = {c.name: c.parameters() for c in structure.components}
+    for key, value in (overrides or {}).items():
+        comp, _, var = key.partition(".")
+        if comp not in parameters or not var:
+            raise CosimError(f"override '{key}': no component '{comp}' (write component.variable)",
+                             path=structure.path)
+        parameters[comp][var] = value
+    return System(structure.name, slaves, links, parameters, structure.experiment.order,
+                  path=structure.path)
+
+
+@dataclass
+class RunResult:
+    """What a run produced. ``completed`` is False when it stopped on an error."""
+
+    system: str
+    recorder: Recorder
+    metrics: list
+    meta: dict
+    out_dir: Path = None
+    files: dict = field(default_factory=dict)
+
+    @property
+    def completed(self):
+        return self.recorder.completed
+
+    def metrics_dict(self):
+        return {m.name: {"rmse": m.rmse, "peak": m.peak, "unit": m.unit} for m in self.metrics}
+
+
+def _versions():
+    import fmpy
+    import numpy
+    import pythonfmu
+
+    from . import __version__
+
+    return {"deltacosim": __version__, "python": platform.python_version(), "numpy": numpy.__version__,
+            "fmpy": fmpy.__version__, "pythonfmu": pythonfmu.__version__}
+
+
+def simulate(source, *, step=None, stop=None, start=None, algorithm=None, parameters=None,
+             out_dir=None, fmu_dirs=None, in_process=False, progress=False, plot=True, every=1):
+    """Run a system and return its :class:`RunResult`.
+
+    Parameters
+    ----------
+    source : path-like
+        ``.ssd``, folder with ``SystemStructure.ssd``, or ``.ssp``.
+    step, stop, start : float, optional
+        Override the default experiment.
+    algorithm : {'gauss-seidel', 'jacobi'}, optional
+        Override the system's choice.
+    parameters : dict, optional
+        ``{"component.variable": value}`` applied after the parameter bindings.
+    out_dir : path-like, optional
+        Where to write ``results.csv``, ``tracking_error.png`` and ``metadata.json``; nothing is
+        written when None.
+    fmu_dirs : sequence of path-like, optional
+        Where to look for FMUs not found beside the system file (default: our build folder).
+    in_process : bool
+        Run our own components directly, without FMI (same master, same wiring).
+    """
+    fmu_dirs = default_fmu_dirs() if fmu_dirs is None else list(fmu_dirs)
+    with ssp.open_ssp(source) as ssd_path:
+        structure = ssp.read_ssd(ssd_path)
+        exp = structure.experiment
+        step = step if step is not None else exp.step_size
+        start = start if start is not None else exp.start_time
+        stop = stop if stop is not None else exp.stop_time
+        algorithm = algorithm or exp.algorithm
+        if step is None:
+            raise SspError("no step size: give --step or the OSP FixedStepAlgorithm annotation",
+                           path=structure.path)
+        if stop is None:
+            raise SspError("no stop time: give --stop or DefaultExperiment stopTime", path=structure.path)
+        system = build_system(structure, fmu_dirs, in_process, parameters)
+        recorder = Recorder(every)
+        observers = [recorder]
+        if progress:
+            observers.append(Progress(True, structure.name))
+        master = Master(system, step, start, stop, algorithm, observers)
+        meta = {
+            "system": structure.name, "source": str(source), "algorithm": algorithm,
+            "step": step, "start": start, "stop": stop, "steps": master.n_steps,
+            "in_process": in_process, "gauss_seidel_order": list(system.gauss_seidel_order),
+            "parameter_overrides": dict(parameters or {}), "versions": _versions(),
+            "fmus": {name: {"path": str(s.path), "generation_tool": s.generation_tool,
+                            "sha256": hashlib.sha256(Path(s.path).read_bytes()).hexdigest()}
+                     for name, s in system.slaves.items() if s.path is not None},
+        }
+        t0 = _time.perf_counter()
+        try:
+            master.run()
+        finally:
+            meta["elapsed_s"] = round(_time.perf_counter() - t0, 3)
+            meta["completed"] = recorder.completed
+            meta["stopped_at"] = recorder.stopped_at
+            meta["error"] = str(recorder.error) if recorder.error is not None else None
+            result = RunResult(structure.name, recorder, tracking_metrics(recorder, exp.tracking), meta)
+            meta["metrics"] = result.metrics_dict()
+            if out_dir is not None:
+                _write(result, Path(out_dir), exp.tracking, plot)
+    return result
+
+
+def _write(result, out_dir, tracking, plot):
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rec = result.recorder
+    csv = out_dir / "results.csv"
+    rec.write_csv(csv)
+    result.files["csv"] = csv
+    if plot and rec.rows > 1 and tracking:
+        from .plot import plot_tracking
+
+        png = out_dir / "tracking_error.png"
+        status = "" if rec.completed else f" (stopped at t = {rec.stopped_at:.6g} s)"
+        plot_tracking(rec, tracking, png, title=f"{result.system}: tracking error{status}")
+        result.files["plot"] = png
+    meta = out_dir / "metadata.json"
+    meta.write_text(json.dumps(result.meta, indent=2, default=str) + "\n")
+    result.files["metadata"] = meta
+    result.out_dir = out_dir
