@@ -12,8 +12,9 @@ so the plate starts and stops with zero speed and acceleration. Paths (Table 3):
 - ``parabolic`` (eq. 62): straight in x, y from the start to the end point, with a parabolic
   lift of height h, z = z0 + (z1 - z0) u + 4 h u (1 - u).
   Seed 002: (-0.05, 0.05, -0.3) -> (0.05, -0.05, -0.3), t_f = 1 s. The paper gives no value of h;
-  the default 0.0361 m is the height at which the path's peak speed is Table 3's v_max = 0.4 m/s
-  (see ``tests/test_trajectory.py``).
+  the default h = 0.1 m is the round height that reproduces both of Table 3's limits to their
+  printed precision: v_max = 0.405 m/s ("0.4") and a_max = 2.81 m/s2 ("2.8"). (h = 0.0983 m
+  would give 0.400 and 2.77.) See ``tests/test_trajectory.py``.
 
 The joint trajectory comes through the inverse kinematics with analytic derivatives:
 q_d = IK(p), qd_d = J^-1 p', qdd_d = J^-1 (p'' - Jdot qd_d), p' = dp/du u', p'' = d2p/du2 u'^2 + dp/du u''.
@@ -58,7 +59,7 @@ class Trajectory(Block):
         Port("z1", "parameter", "m", -0.25, "End point z (Table 3)"),
         Port("radius", "parameter", "m", 0.05, "Helix radius R", min=0.0),
         Port("turns", "parameter", "1", 4.0, "Helix number of turns k (Table 3)", min=0.0),
-        Port("height", "parameter", "m", 0.0361, "Parabolic lift h (not in the paper: see module doc)"),
+        Port("height", "parameter", "m", 0.1, "Parabolic lift h (not in the paper: see module doc)"),
         Port("t_start", "parameter", "s", 0.0, "Time the motion starts", min=0.0),
         Port("t_f", "parameter", "s", 10.0, "Duration of the motion (Table 3)", min=1e-6),
         Port("upper_arm", "parameter", "m", 0.175, "Upper arm length L_A (Table 2)", min=1e-6),

@@ -5,6 +5,7 @@ and a non-zero exit: 1 for a failed run or bad input, 2 for bad usage (argparse)
 """
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -156,5 +157,24 @@ def main(argv=None):
         return 130
 
 
+def entry():
+    """Console-script entry: run :func:`main`, then leave without interpreter finalization.
+
+    With pythonfmu FMUs loaded, the process now and then aborts while the interpreter shuts
+    down ("corrupted double-linked list": a race in the FMU runtime's teardown, seen here after
+    runs that had finished and written everything). Every file is closed and every stream
+    flushed by then, so the process exits at once with the command's own status.
+    """
+    try:
+        code = main()
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+        if not isinstance(e.code, int) and e.code is not None:
+            print(e.code, file=sys.stderr)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code or 0)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -48,6 +48,10 @@ class Variable:
 
 _EXTRACTED = {}
 _TMP = None
+#: Every callback structure handed to an FMU, kept for the life of the process: an FMU may
+#: call its logger after fmi2FreeInstance (pythonfmu does, at interpreter shutdown), and a
+#: freed ctypes callback there corrupts the heap ("corrupted double-linked list", seen here).
+_CALLBACKS = []
 
 
 def _extract(path):
@@ -139,15 +143,17 @@ class FmuSlave:
                                fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
         from fmpy import calloc, free
 
+        messages = self.messages  # not self: the callback must not keep the slave alive
+
         def logger(env, instance, status, category, message):
             text = message.decode("utf-8", "replace") if message else ""
-            self.messages.append((STATUS[status] if 0 <= status < len(STATUS) else str(status), text))
+            messages.append((STATUS[status] if 0 <= status < len(STATUS) else str(status), text))
 
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(logger)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._callbacks = cb  # keep the ctypes objects alive
+        _CALLBACKS.append(cb)
         return cb
 
     def _last_message(self):
@@ -160,6 +166,8 @@ class FmuSlave:
         if status > 1:
             why = self._last_message()
             detail = f": {why}" if why else ""
+            if why and why.startswith("t = "):
+                time = None  # the FMU's message already says when
             raise FmuError(f"{call} returned fmi2{STATUS[status].capitalize()}{detail}",
                            component=self.name, status=STATUS[status], time=time)
 

@@ -217,10 +217,10 @@ class System:
         """Given order, else: sources first, then each component after those feeding it.
 
         Where the graph has a cycle (every closed loop has one), the component stepped next is
-        the one with most of its sources already stepped, ties broken by the order of the
+        the one with the fewest sources not yet stepped, ties broken by the order of the
         system description. In the Delta loop this steps trajectory, controller, motors,
-        mechanics: the controller samples the mechanics at t_k, and the mechanics sees the
-        motor torque of the step it is about to take.
+        mechanics, disturbance: the controller samples the mechanics at t_k, and the mechanics
+        sees the motor torque of the step it is about to take.
         """
         names = list(self.slaves)
         if given:
@@ -239,7 +239,7 @@ class System:
                 pick = ready[0]
             else:
                 rest = [n for n in names if n not in done]
-                pick = max(rest, key=lambda n: (sum(p in done for p in pred[n]), -names.index(n)))
+                pick = min(rest, key=lambda n: (sum(p not in done for p in pred[n]), names.index(n)))
             order.append(pick)
             done.add(pick)
         return tuple(order)

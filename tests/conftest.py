@@ -20,3 +20,26 @@ def fmu_paths():
 def fmu_dir(fmu_paths):
     """The folder holding the built FMUs."""
     return next(iter(fmu_paths.values())).parent
+
+
+_EXIT = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT["status"] = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    """Leave without interpreter finalization once pytest has reported everything.
+
+    With pythonfmu FMUs loaded, the process now and then aborts during interpreter shutdown
+    (a race in the FMU runtime's teardown, "corrupted double-linked list", seen here), which
+    would turn a green run into exit code 134. The report is printed and flushed by now.
+    """
+    import os
+    import sys
+
+    if "status" in _EXIT and not hasattr(config, "workerinput"):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_EXIT["status"])

@@ -1,0 +1,87 @@
+"""The command line: what a user sees, on good and bad input."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO, SSP_DIR
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *map(str, args)], cwd=cwd or REPO,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_run_writes_csv_plot_and_metadata(fmu_paths, tmp_path):
+    out = tmp_path / "out"
+    r = cli("run", SSP_DIR / "helix_pd.ssd", "--stop", "0.2", "--out", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "joint 1" in r.stdout and "RMSE" in r.stdout
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    assert header[0] == "time" and "delta.q_1" in header and "trajectory.q_d_3" in header
+    assert len((out / "results.csv").read_text().splitlines()) == 1 + 201
+    assert (out / "tracking_error.png").stat().st_size > 10_000
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["completed"] is True and meta["algorithm"] == "gauss-seidel" and meta["step"] == 0.001
+    assert meta["versions"]["pythonfmu"] == "0.7.0"
+    assert set(meta["metrics"]) == {"joint 1", "joint 2", "joint 3"}
+
+
+def test_options_override_the_default_experiment(fmu_paths, tmp_path):
+    r = cli("run", SSP_DIR / "helix_pd.ssd", "--stop", "0.1", "--step", "0.002", "--algorithm", "jacobi",
+            "--set", "controller.K_P_1=30", "--out", tmp_path, "--quiet", "--no-plot")
+    assert r.returncode == 0, r.stderr
+    meta = json.loads((tmp_path / "metadata.json").read_text())
+    assert (meta["steps"], meta["algorithm"]) == (50, "jacobi")
+    assert meta["parameter_overrides"] == {"controller.K_P_1": 30}
+
+
+def test_a_run_that_fails_midway_keeps_its_results(fmu_paths, tmp_path):
+    # A gain of 1e6 N.m/rad with no voltage limit makes the 1 ms sampled loop unstable: the
+    # arm's state blows up at t = 0.213 s and the mechanics FMU refuses the step.
+    r = cli("run", SSP_DIR / "helix_pd.ssd", "--set", "controller.K_P_1=1e6", "--set", "motor1.u_max=1e9",
+            "--out", tmp_path, "--quiet")
+    assert r.returncode == 1
+    lines = r.stderr.strip().splitlines()
+    assert lines[0].startswith("deltacosim: results up to the failure written to")
+    assert lines[-1].startswith("deltacosim: error: ") and "Traceback" not in r.stderr
+    assert "'delta'" in lines[-1] and "t = " in lines[-1]
+    meta = json.loads((tmp_path / "metadata.json").read_text())
+    assert meta["completed"] is False and 0 < meta["stopped_at"] < 10
+    rows = (tmp_path / "results.csv").read_text().splitlines()
+    assert 1 < len(rows) < 10002
+
+
+@pytest.mark.parametrize("args,match", [
+    (["run", "no/such.ssd"], "no/such.ssd"),
+    (["run", "{ssp}/helix_pd.ssd", "--set", "nobody.K=1"], "no component 'nobody'"),
+    (["run", "{ssp}/helix_pd.ssd", "--set", "controller.K_Q=1"], "controller.K_Q"),
+    (["run", "{ssp}/helix_pd.ssd", "--step", "0.0003"], "whole number of steps"),
+    (["run", "{ssp}/helix_pd.ssd", "--fmu-dir", "{tmp}"], "FMU 'resources/Trajectory.fmu' not found"),
+    (["run", "{bad}"], "bad.ssd"),
+    (["validate", "{bad}"], "bad.ssd"),
+], ids=["missing-file", "unknown-component", "unknown-parameter", "fractional-step", "missing-fmu",
+        "malformed-ssd", "validate-malformed"])
+def test_bad_input_is_one_line_and_a_nonzero_exit(fmu_paths, tmp_path, args, match):
+    bad = tmp_path / "bad.ssd"
+    bad.write_text("<ssd:SystemStructureDescription xmlns:ssd='http://ssp-standard.org/SSP1/"
+                   "SystemStructureDescription' version='1.0' name='x'><ssd:System/></ssd:SystemStructureDescription>")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    args = [a.format(ssp=SSP_DIR, tmp=empty, bad=bad) for a in args]
+    if args[0] == "run":
+        args += ["--out", str(tmp_path / "o"), "--quiet"]
+    r = cli(*args, cwd=tmp_path)
+    assert r.returncode != 0
+    assert "Traceback" not in r.stderr
+    text = r.stderr if args[0] == "run" else r.stdout
+    assert match in text
+
+
+def test_validate_accepts_our_files(fmu_paths):
+    files = sorted(SSP_DIR.glob("*.ssd")) + sorted(SSP_DIR.glob("*.ssv")) + list(fmu_paths.values())
+    r = cli("validate", *files)
+    assert r.returncode == 0, r.stdout
+    assert r.stdout.count(": valid") == len(files)

@@ -1,0 +1,25 @@
+"""The committed system descriptions are exactly what the port tables generate."""
+
+import pytest
+
+from orchestrator import compose
+
+from conftest import SSP_DIR
+
+
+def test_ssp_folder_matches_the_port_tables(tmp_path):
+    written = []
+    for spec in compose.experiments().values():
+        written += compose.write_experiment(spec, tmp_path)
+    names = sorted({p.name for p in written})
+    assert names == sorted(p.name for p in SSP_DIR.iterdir() if p.suffix in (".ssd", ".ssv"))
+    for name in names:
+        assert (tmp_path / name).read_text() == (SSP_DIR / name).read_text(), (
+            f"ssp/{name} is stale: run `python -m orchestrator.compose`")
+
+
+def test_parameter_set_refuses_unknown_names():
+    from components.pd import PD
+
+    with pytest.raises(ValueError, match="K_X"):
+        compose.parameter_set("x", PD, {"K_X": 1.0})

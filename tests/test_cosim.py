@@ -1,0 +1,82 @@
+"""The helix PD co-simulation end to end, against the in-process reference and our own record."""
+
+import numpy as np
+import pytest
+
+from orchestrator.reference import simulate_delta_loop
+from orchestrator.run import simulate
+
+from conftest import SSP_DIR
+
+HELIX = SSP_DIR / "helix_pd.ssd"
+
+
+def joints(rec, fmt):
+    return np.column_stack([rec.column(fmt.format(i=i)) for i in (1, 2, 3)])
+
+
+@pytest.fixture(scope="module")
+def helix_run(fmu_paths):
+    return simulate(HELIX)
+
+
+def test_cosimulation_agrees_with_the_in_process_reference(fmu_paths):
+    # Same blocks, same parameters (read from the same .ssv), same step and the same
+    # Gauss-Seidel ordering written out by hand: the only differences left are float64
+    # round trips through FMI (exact) and the order of floating-point sums inside numpy
+    # calls, so the two agree to a few ulps of the angle (~1e-16 rad); 1e-12 rad leaves
+    # room for that over 2000 steps while catching any wiring or ordering slip (which
+    # shows up at 1e-5 rad and more).
+    ref = simulate_delta_loop(HELIX, stop=2.0)
+    rec = simulate(HELIX, stop=2.0).recorder
+    np.testing.assert_array_equal(rec.column("time"), ref.time)
+    np.testing.assert_allclose(joints(rec, "trajectory.q_d_{i}"), ref.q_d, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(joints(rec, "delta.q_{i}"), ref.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(joints(rec, "controller.tau_{i}"), ref.tau, rtol=0, atol=1e-10)
+
+
+def test_in_process_blocks_give_the_same_run_as_the_fmus(fmu_paths):
+    # The FMU adapter must add nothing: same master, blocks called directly.
+    fmu = simulate(HELIX, stop=0.5).recorder
+    blocks = simulate(HELIX, stop=0.5, in_process=True).recorder
+    assert fmu.columns == blocks.columns
+    np.testing.assert_array_equal(fmu.table, blocks.table)
+
+
+def test_helix_pd_rmse_against_our_recorded_reference(helix_run):
+    # Our own model's result, recorded 2026-12-13 (Gauss-Seidel, h = 1 ms, 10 s): the model is
+    # deterministic, so the tolerance only covers libm / BLAS differences between machines.
+    # The paper's Table 4 gives 0.0380 / 0.0420 / 0.0511 deg for PD: not reproduced with the
+    # gains read literally (see README). This test guards our model, not the paper's number.
+    recorded = {"joint 1": (1.6192350986678832, 2.294385161909646),
+                "joint 2": (1.5703668121771424, 3.077338009854829),
+                "joint 3": (1.7321845105670217, 3.652188304751083)}
+    got = {m.name: (m.rmse, m.peak) for m in helix_run.metrics}
+    assert set(got) == set(recorded)
+    for name, (rmse, peak) in recorded.items():
+        assert got[name][0] == pytest.approx(rmse, rel=1e-9), name
+        assert got[name][1] == pytest.approx(peak, rel=1e-9), name
+
+
+def test_helix_run_records_every_output(helix_run):
+    rec = helix_run.recorder
+    assert rec.rows == 10001
+    assert rec.columns[0] == "time"
+    for name in ("trajectory.q_d_1", "controller.tau_3", "motor2.i", "delta.z", "disturbance.tau_1"):
+        assert name in rec.columns
+    assert np.all(np.isfinite(rec.table))
+    # the plate follows the helix up by 0.1 m, hanging below it by the PD's gravity offset
+    # (about 2 deg at the arms, some 6 mm at the plate)
+    z, z_d = rec.column("delta.z"), rec.column("trajectory.z_d")
+    assert z[-1] - z[0] == pytest.approx(0.1, abs=0.01)
+    assert np.max(np.abs(z - z_d)) < 0.01
+
+
+def test_gauss_seidel_and_jacobi_differ_by_one_step_of_delay(fmu_paths):
+    # Jacobi gives the motor torque to the mechanics one step (1 ms) later than Gauss-Seidel:
+    # measured 0.1 to 0.6 % on the 2 s RMSE; 2 % bounds it, and the runs must differ.
+    gs = {m.name: m.rmse for m in simulate(HELIX, stop=2.0).metrics}
+    ja = {m.name: m.rmse for m in simulate(HELIX, stop=2.0, algorithm="jacobi").metrics}
+    for name in gs:
+        assert ja[name] != gs[name]
+        assert ja[name] == pytest.approx(gs[name], rel=0.02)
