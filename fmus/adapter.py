@@ -23,8 +23,6 @@ import numpy as np
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-from components.errors import ComponentError
-
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 
@@ -38,9 +36,13 @@ class BlockAdapter:
         The FMU instance: its variables are registered here and its ``log`` is used.
     model : type
         The :class:`components.ports.Block` subclass.
+    component_error : type
+        The ``ComponentError`` class of the ``components`` package ``model`` comes from (each
+        FMU bundles its own copy under a name of its own, so the class is passed in).
     """
 
-    def __init__(self, slave, model):
+    def __init__(self, slave, model, component_error):
+        self._error = component_error
         self.slave = slave
         self.log = slave.log
         slave.description = (model.__doc__ or model.__name__).strip().splitlines()[0]
@@ -112,7 +114,7 @@ class BlockAdapter:
     def _initialize(self):
         try:
             self._block.initialize(self._time, self._u)
-        except ComponentError as e:
+        except self._error as e:
             self._fail(str(e))
             return False
         self._initialized = True
@@ -123,7 +125,7 @@ class BlockAdapter:
         """Outputs from the block; on failure keep the last finite values and remember why."""
         try:
             y = np.asarray(self._block.output(self._time, self._u), dtype=float)
-        except ComponentError as e:
+        except self._error as e:
             self._fail(f"t = {self._time:.6g} s: {e}")
             return False
         if not np.all(np.isfinite(y)):
@@ -164,7 +166,7 @@ class BlockAdapter:
             return False
         try:
             self._block.advance(current_time, step_size, self._u)
-        except ComponentError as e:
+        except self._error as e:
             self.log(f"t = {current_time:.6g} s: {e}", Fmi2Status.error)
             self._failure = str(e)
             return False

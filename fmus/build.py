@@ -3,8 +3,10 @@
 An FMU is any module here that binds ``MODEL`` to a :class:`components.ports.Block` subclass.
 The build writes its pythonfmu script from :data:`SCRIPT` (a class named after the model that
 derives directly from ``Fmi2Slave`` and delegates to :class:`fmus.adapter.BlockAdapter`). Each
-FMU carries the code it needs under ``resources/``: the script, the ``fmus`` modules (not this
-build) and the whole ``components`` package, so it runs without this checkout.
+FMU carries the code it needs under ``resources/``, in a package named after the FMU and the
+hash of its sources (``deltacosim_<Model>_<hash>``): the adapter and the whole ``components``
+package. The name is its own so that FMUs loaded into one Python process (an importer's, or
+ours) never share modules: each runs the code it was built with, without this checkout.
 
 pythonfmu 0.7.0 writes no units and only ``<Outputs>`` in ``ModelStructure``, so the FMU it
 builds fails ``fmpy.validation``. From the block's port table this build adds:
@@ -83,8 +85,9 @@ SCRIPT = '''"""{model} FMU: written by fmus.build from fmus/{module}.py (do not 
 from pythonfmu import Fmi2Slave
 from pythonfmu.default_experiment import DefaultExperiment
 
-from fmus.adapter import BlockAdapter
-from fmus.{module} import MODEL
+from {package}.adapter import BlockAdapter
+from {package}.components.errors import ComponentError
+from {package}.components.{block_module} import {block} as MODEL
 
 
 class {model}(Fmi2Slave):
@@ -94,7 +97,7 @@ class {model}(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._adapter = BlockAdapter(self, MODEL)
+        self._adapter = BlockAdapter(self, MODEL, ComponentError)
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._adapter.setup_experiment(start_time, stop_time, tolerance)
@@ -132,17 +135,18 @@ def _source_hash(module):
     return h.hexdigest()
 
 
-def _stage(tmp, name, module):
-    """The script and the packages an FMU carries: ``fmus`` (adapter and model) and ``components``."""
+def _stage(tmp, name, module, model, digest):
+    """The script and the package an FMU carries (adapter + ``components``), uniquely named."""
+    package = f"deltacosim_{name}_{digest[:12]}"
     stage = Path(tmp) / "stage"
-    (stage / "fmus").mkdir(parents=True)
-    (stage / "fmus" / "__init__.py").write_text('"""FMU adapter layer (bundled copy)."""\n')
-    shutil.copy2(HERE / "adapter.py", stage / "fmus" / "adapter.py")
-    shutil.copy2(HERE / f"{module}.py", stage / "fmus" / f"{module}.py")
-    shutil.copytree(COMPONENTS, stage / "components", ignore=shutil.ignore_patterns("__pycache__"))
-    script = stage / f"{module}_fmu.py"
-    script.write_text(SCRIPT.format(model=name, module=module))
-    return script, [stage / "fmus", stage / "components"]
+    (stage / package).mkdir(parents=True)
+    (stage / package / "__init__.py").write_text(f'"""Code bundled in {name}.fmu (do not edit)."""\n')
+    shutil.copy2(HERE / "adapter.py", stage / package / "adapter.py")
+    shutil.copytree(COMPONENTS, stage / package / "components", ignore=shutil.ignore_patterns("__pycache__"))
+    script = stage / f"{package}_slave.py"
+    script.write_text(SCRIPT.format(model=name, module=module, package=package,
+                                    block_module=model.__module__.rsplit(".", 1)[-1], block=model.__name__))
+    return script, [stage / package]
 
 
 def complete_model_description(xml_bytes, block):
@@ -192,7 +196,7 @@ def complete_model_description(xml_bytes, block):
         outputs = etree.SubElement(structure, "Outputs")
         initial = etree.SubElement(structure, "InitialUnknowns")
         for p in block.OUTPUTS:
-            deps = [index[d] for d in p.depends_on]
+            deps = sorted(index[d] for d in p.depends_on)
             etree.SubElement(outputs, "Unknown", index=str(index[p.name]),
                              dependencies=" ".join(map(str, deps)),
                              dependenciesKind=" ".join(["dependent"] * len(deps)))
@@ -218,7 +222,9 @@ def build_fmu(name, module, model, out_dir, force=False):
         return target
 
     with tempfile.TemporaryDirectory(prefix="deltacosim_build_") as tmp:
-        script, packages = _stage(tmp, name, module)
+        if not model.__module__.startswith("components."):
+            raise BuildError(f"{name}: the block must live in the components package, not {model.__module__}")
+        script, packages = _stage(tmp, name, module, model, digest)
         raw = FmuBuilder.build_FMU(script, dest=Path(tmp) / "raw", project_files=packages,
                                    canHandleVariableCommunicationStepSize=True)
         sys.modules.pop(script.stem, None)

@@ -72,22 +72,29 @@ class Master:
         self._step_order = [w[n] for n in order]
         self._resolve_order = [w[n] for n in system.resolution_order]
         self._instantiated = []
+        # Prepared FMI calls: each slave's inputs from its value buffer, its outputs straight
+        # into its slice of the cache (pointers computed once, here).
+        self._push = {n: s.setter(ww.in_vrs, ww.in_values) if len(ww.in_vrs) else None
+                      for n, ww in w.items() for s in (ww.slave,)}
+        self._pull = {n: s.getter(ww.out_vrs, self.cache[ww.out_slice]) if len(ww.out_vrs) else None
+                      for n, ww in w.items() for s in (ww.slave,)}
 
     # -- the inner loop ------------------------------------------------------------------------
 
     def _set_inputs(self, w, t):
-        if len(w.in_vrs):
+        push = self._push[w.name]
+        if push is not None:
             vals = w.in_values
             np.take(self.cache, w.in_src, out=vals)
             if w.affine:
                 vals *= w.in_factor
                 vals += w.in_offset
-            w.slave.set_real(w.in_vrs, vals, t)
+            push(t)
 
     def _get_outputs(self, w, t):
-        if len(w.out_vrs):
-            buf = self.cache[w.out_slice]
-            w.slave.get_real(w.out_vrs, buf, t)
+        pull = self._pull[w.name]
+        if pull is not None:
+            pull(t)
 
     def _resolve(self, t):
         for w in self._resolve_order:

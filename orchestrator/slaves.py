@@ -216,18 +216,44 @@ class FmuSlave:
             self._check(e.status, f"setting {name} = {value!r}")
 
     def set_real(self, vrs, values, time=None):
-        """Batched ``fmi2SetReal``; ``vrs`` and ``values`` are prepared ctypes-compatible arrays."""
-        status = self._set_real(self._component, vrs.ctypes.data_as(ctypes.POINTER(ctypes.c_uint)),
-                                len(vrs), values.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
-        if status > 1:
-            self._check(status, "fmi2SetReal", time)
+        """One batched ``fmi2SetReal`` (convenience; the loop uses :meth:`setter`)."""
+        self.setter(vrs, values)(time)
 
     def get_real(self, vrs, into, time=None):
-        """Batched ``fmi2GetReal`` into the float64 array ``into``."""
-        status = self._get_real(self._component, vrs.ctypes.data_as(ctypes.POINTER(ctypes.c_uint)),
-                                len(vrs), into.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
-        if status > 1:
-            self._check(status, "fmi2GetReal", time)
+        """One batched ``fmi2GetReal`` into ``into`` (convenience; the loop uses :meth:`getter`)."""
+        self.getter(vrs, into)(time)
+
+    def setter(self, vrs, values):
+        """A call ``push(time)`` doing ``fmi2SetReal(vrs, values)``, with its pointers prepared.
+
+        ``vrs`` (uint32) and ``values`` (float64, contiguous) must stay allocated; the loop
+        writes new values into ``values`` and calls ``push``.
+        """
+        fn, n = self._set_real, len(vrs)
+        p_vrs = vrs.ctypes.data_as(ctypes.POINTER(ctypes.c_uint))
+        p_val = values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        keep = (vrs, values)
+
+        def push(time=None, _keep=keep):
+            status = fn(self._component, p_vrs, n, p_val)
+            if status > 1:
+                self._check(status, "fmi2SetReal", time)
+        return push
+
+    def getter(self, vrs, into):
+        """A call ``pull(time)`` doing ``fmi2GetReal(vrs)`` into ``into`` (a contiguous view is fine)."""
+        if not into.flags.c_contiguous or into.dtype != np.float64:
+            raise ValueError("getter needs a contiguous float64 buffer")
+        fn, n = self._get_real, len(vrs)
+        p_vrs = vrs.ctypes.data_as(ctypes.POINTER(ctypes.c_uint))
+        p_val = into.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        keep = (vrs, into)
+
+        def pull(time=None, _keep=keep):
+            status = fn(self._component, p_vrs, n, p_val)
+            if status > 1:
+                self._check(status, "fmi2GetReal", time)
+        return pull
 
     def do_step(self, t, h):
         status = self._do_step(self._component, t, h, 1)
@@ -303,15 +329,26 @@ class BlockSlave:
             setattr(self.block, name, value)
 
     def set_real(self, vrs, values, time=None):
-        for vr, x in zip(vrs, values):
-            self.u[self._in_pos[int(vr)]] = x
+        self.setter(vrs, values)(time)
 
     def get_real(self, vrs, into, time=None):
-        if not self._initialized:
-            self._init()
-        y = self.block.output(self.t, self.u)
-        for k, vr in enumerate(vrs):
-            into[k] = y[self._out_pos[int(vr)]]
+        self.getter(vrs, into)(time)
+
+    def setter(self, vrs, values):
+        pos = np.array([self._in_pos[int(vr)] for vr in vrs], dtype=np.intp)
+
+        def push(time=None):
+            self.u[pos] = values
+        return push
+
+    def getter(self, vrs, into):
+        pos = np.array([self._out_pos[int(vr)] for vr in vrs], dtype=np.intp)
+
+        def pull(time=None):
+            if not self._initialized:
+                self._init()
+            into[:] = np.asarray(self.block.output(self.t, self.u), dtype=float)[pos]
+        return pull
 
     def do_step(self, t, h):
         from components.errors import ComponentError
