@@ -85,3 +85,25 @@ def test_validate_accepts_our_files(fmu_paths):
     r = cli("validate", *files)
     assert r.returncode == 0, r.stdout
     assert r.stdout.count(": valid") == len(files)
+
+
+def test_export_then_run_the_ssp_archive_and_its_folder(fmu_paths, tmp_path):
+    import zipfile
+
+    ssp_file = tmp_path / "helix_pd.ssp"
+    r = cli("export", SSP_DIR / "helix_pd.ssd", "--out", ssp_file)
+    assert r.returncode == 0, r.stderr
+    names = zipfile.ZipFile(ssp_file).namelist()
+    assert "SystemStructure.ssd" in names and "resources/DeltaRobot.fmu" in names
+    assert "resources/helix_002.ssv" in names
+    folder = tmp_path / "unpacked"
+    zipfile.ZipFile(ssp_file).extractall(folder)
+    metrics = []
+    for source in (ssp_file, folder, SSP_DIR / "helix_pd.ssd"):
+        out = tmp_path / f"out_{len(metrics)}"
+        # --fmu-dir points nowhere: the archive and the folder must use the FMUs they carry
+        r = cli("run", source, "--stop", "0.05", "--out", out, "--quiet", "--no-plot",
+                *(["--fmu-dir", tmp_path] if source != SSP_DIR / "helix_pd.ssd" else []))
+        assert r.returncode == 0, r.stderr
+        metrics.append(json.loads((out / "metadata.json").read_text())["metrics"])
+    assert metrics[0] == metrics[1] == metrics[2]
