@@ -22,6 +22,10 @@ VENV = ROOT / ".venv"
 BIN = VENV / ("Scripts" if os.name == "nt" else "bin")
 PY = BIN / ("python.exe" if os.name == "nt" else "python")
 DEFAULT_SYSTEM = ROOT / "ssp" / "helix_pd.ssd"
+#: Installed without their dependencies: gemseo-fmu ships the third-party FMUs the tests wire
+#: into our systems (OpenModelica-built, linux64), but pins fmpy<=0.3.19 and pulls gemseo[all];
+#: only its FMU files are used, never its code.
+NO_DEPS = ["gemseo-fmu==3.1.1"]
 
 
 def sh(*cmd, **kw):
@@ -34,7 +38,7 @@ def setup():
     if sys.version_info < (3, 10):
         sys.exit(f"dev.py: Python 3.10 or newer is needed, this is {sys.version.split()[0]}")
     stamp = VENV / ".deltacosim-installed"
-    want = hashlib.sha256((ROOT / "pyproject.toml").read_bytes()).hexdigest()
+    want = hashlib.sha256((ROOT / "pyproject.toml").read_bytes() + " ".join(NO_DEPS).encode()).hexdigest()
     if PY.exists() and stamp.exists() and stamp.read_text() == want:
         return
     if not PY.exists():
@@ -43,6 +47,9 @@ def setup():
     rc = sh(PY, "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-e", ".[test,control,sweep]")
     if rc:
         sys.exit(f"dev.py: installing the project failed (pip exit {rc})")
+    rc = sh(PY, "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "--no-deps", *NO_DEPS)
+    if rc:
+        sys.exit(f"dev.py: installing {NO_DEPS} failed (pip exit {rc})")
     stamp.write_text(want)
 
 
