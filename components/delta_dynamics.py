@@ -342,12 +342,34 @@ def potential_energy(geom, inertia, q):
             - inertia.arm_gravity_moment(geom) * g * (math.sin(q1) + math.sin(q2) + math.sin(q3)))
 
 
+def _solve_spd3(m, b):
+    """``m^-1 b`` for a symmetric positive definite 3x3 ``m`` (tuples), by Cholesky, in floats.
+
+    Ten times cheaper than :func:`numpy.linalg.solve` at this size; M is well conditioned
+    (the rotor inertia alone bounds its smallest eigenvalue from below).
+    """
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = m
+    l00 = math.sqrt(a00)
+    l10 = a01 / l00
+    l20 = a02 / l00
+    l11 = math.sqrt(a11 - l10 * l10)
+    l21 = (a12 - l20 * l10) / l11
+    l22 = math.sqrt(a22 - l20 * l20 - l21 * l21)
+    y0 = b[0] / l00
+    y1 = (b[1] - l10 * y0) / l11
+    y2 = (b[2] - l20 * y0 - l21 * y1) / l22
+    x2 = y2 / l22
+    x1 = (y1 - l21 * x2) / l11
+    x0 = (y0 - l10 * x1 - l20 * x2) / l00
+    return [x0, x1, x2]
+
+
 def state_derivative(geom, inertia, x, tau):
     """Right-hand side of the first-order system, for a fixed-step integrator.
 
     ``x = [q1, q2, q3, qd1, qd2, qd3]`` and ``xdot = [qd, M^-1 (tau - C qd - f_rotor qd -
     tau_g)]`` (eq. 3-17). Called several times per simulation step: the terms are formed in
-    plain floats and only ``M`` is solved with :func:`numpy.linalg.solve`; ``x`` and ``tau``
+    plain floats and ``M`` is solved by a 3x3 Cholesky factorization in floats; ``x`` and ``tau``
     are not validated beyond their length.
 
     Parameters
@@ -371,4 +393,4 @@ def state_derivative(geom, inertia, x, tau):
     xs = x.tolist() if isinstance(x, np.ndarray) else [float(c) for c in x]
     ts = tau.tolist() if isinstance(tau, np.ndarray) else [float(c) for c in tau]
     mass, rhs = _bias(geom, inertia, xs, ts)
-    return np.array(xs[3:] + np.linalg.solve(mass, rhs).tolist())
+    return np.array(xs[3:] + _solve_spd3(mass, rhs))

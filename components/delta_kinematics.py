@@ -444,3 +444,55 @@ def jacobian_dot(geom, q, p, qd):
     Jdot : ndarray, shape (3, 3)
     """
     return jacobian_and_dot(geom, q, p, qd)[1]
+
+
+def joint_rates(geom, q, p, pdot, pddot):
+    """Joint rates and accelerations that move the plate with ``pdot`` and ``pddot`` at ``(q, p)``.
+
+    From the differentiated constraints ``A pdot = B qdot`` (``B`` diagonal, see
+    :func:`jacobian`): ``qd_i = (s_i . pdot) / B_ii`` and, differentiating once more,
+    ``qdd_i = (s_i . pddot + sdot_i . pdot - Bdot_ii qd_i) / B_ii`` with
+    ``sdot_i = pdot - dE_i qd_i`` and ``Bdot_ii = sdot_i . dE_i + (s_i . d2E_i) qd_i``.
+    No matrix is inverted: each arm is one division. The same as ``J^-1 pdot`` and
+    ``J^-1 (pddot - Jdot qd)``, at a tenth of the cost.
+
+    Parameters
+    ----------
+    geom : DeltaGeometry
+    q : array_like, shape (3,)
+        Joint angles consistent with ``p`` (from :func:`inverse_kinematics`).
+    p, pdot, pddot : array_like, shape (3,)
+        Plate position, velocity and acceleration.
+
+    Returns
+    -------
+    qd, qdd : ndarray, shape (3,)
+
+    Raises
+    ------
+    WorkspaceError
+        At a configuration where an arm's ``B_ii`` vanishes (the forearm in the arm's
+        tangent plane: the arm cannot move the plate along it).
+    """
+    la, rb, rp = geom.upper_arm, geom.base_radius, geom.plate_radius
+    px, py, pz = (float(c) for c in p)
+    vx, vy, vz = (float(c) for c in pdot)
+    ax, ay, az = (float(c) for c in pddot)
+    qd = [0.0, 0.0, 0.0]
+    qdd = [0.0, 0.0, 0.0]
+    for i, (c, s) in enumerate(_ARMS):
+        e, f = la * math.sin(q[i]), la * math.cos(q[i])
+        u = rp - rb - f
+        sx, sy, sz = px + c * u, py + s * u, pz + e          # forearm vector s_i
+        dx, dy, dz = -c * e, -s * e, -f                       # dE_i / dq_i
+        ex, ey, ez = -c * f, -s * f, e                        # d2E_i / dq_i2
+        b = sx * dx + sy * dy + sz * dz
+        scale = math.sqrt((sx * sx + sy * sy + sz * sz)) * la
+        if not abs(b) > _SINGULAR_RTOL * scale:
+            raise WorkspaceError(f"arm {i + 1} cannot move the plate at q = {tuple(q)}", "q")
+        w = (sx * vx + sy * vy + sz * vz) / b
+        tx, ty, tz = vx - dx * w, vy - dy * w, vz - dz * w   # sdot_i
+        bdot = tx * dx + ty * dy + tz * dz + (sx * ex + sy * ey + sz * ez) * w
+        qd[i] = w
+        qdd[i] = (sx * ax + sy * ay + sz * az + tx * vx + ty * vy + tz * vz - bdot * w) / b
+    return np.array(qd), np.array(qdd)

@@ -17,7 +17,8 @@ so the plate starts and stops with zero speed and acceleration. Paths (Table 3):
   would give 0.400 and 2.77.) See ``tests/test_trajectory.py``.
 
 The joint trajectory comes through the inverse kinematics with analytic derivatives:
-q_d = IK(p), qd_d = J^-1 p', qdd_d = J^-1 (p'' - Jdot qd_d), p' = dp/du u', p'' = d2p/du2 u'^2 + dp/du u''.
+q_d = IK(p), qd_d = J^-1 p', qdd_d = J^-1 (p'' - Jdot qd_d) (computed arm by arm, without inverting J:
+:func:`components.delta_kinematics.joint_rates`), p' = dp/du u', p'' = d2p/du2 u'^2 + dp/du u''.
 Before ``t_start`` and after ``t_start + t_f`` the plate rests at the end points.
 """
 
@@ -25,7 +26,7 @@ import math
 
 import numpy as np
 
-from .delta_kinematics import DeltaGeometry, inverse_kinematics, jacobian_and_dot
+from .delta_kinematics import DeltaGeometry, inverse_kinematics, joint_rates
 from .errors import ParameterError
 from .ports import Block, Port, indexed
 
@@ -108,8 +109,5 @@ class Trajectory(Block):
     def output(self, t, u):
         p, v, a = self.cartesian(t)
         q = inverse_kinematics(self.geometry, p)
-        J, _ = jacobian_and_dot(self.geometry, q, p, np.zeros(3))
-        qd = np.linalg.solve(J, v)
-        _, Jdot = jacobian_and_dot(self.geometry, q, p, qd)
-        qdd = np.linalg.solve(J, a - Jdot @ qd)
+        qd, qdd = joint_rates(self.geometry, q, p, v, a)
         return np.concatenate((q, qd, qdd, p))

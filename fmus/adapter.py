@@ -128,10 +128,12 @@ class BlockAdapter:
         except self._error as e:
             self._fail(f"t = {self._time:.6g} s: {e}")
             return False
-        if not np.all(np.isfinite(y)):
-            k = int(np.flatnonzero(~np.isfinite(y))[0])
-            self._fail(f"t = {self._time:.6g} s: output {self._block.OUTPUTS[k].name} is not finite")
-            return False
+        if not math.isfinite(sum(y.tolist())):  # cheaper than np.isfinite(...).all() at this size
+            bad = np.flatnonzero(~np.isfinite(y))
+            if bad.size:  # (else the sum overflowed but every value is finite)
+                name = self._block.OUTPUTS[int(bad[0])].name
+                self._fail(f"t = {self._time:.6g} s: output {name} is not finite")
+                return False
         self._y[:] = y
         self._dirty = False
         return True

@@ -221,3 +221,23 @@ def test_singular_jacobian_raises_workspace_error():
     assert info.value.variable == "q"
     with pytest.raises(WorkspaceError, match="singular configuration"):
         jacobian_and_dot(flat, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.1, 0.2, 0.3])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3], ids=["seed1", "seed2", "seed3"])
+def test_joint_rates_equal_the_jacobian_solution(seed):
+    from components.delta_kinematics import joint_rates, jacobian_and_dot
+
+    rng = np.random.default_rng(seed)
+    geom = DeltaGeometry()
+    for _ in range(20):
+        p = np.array([rng.uniform(-0.08, 0.08), rng.uniform(-0.08, 0.08), rng.uniform(-0.38, -0.24)])
+        v, a = rng.normal(size=3) * 0.3, rng.normal(size=3) * 2.0
+        q = inverse_kinematics(geom, p)
+        J, _ = jacobian_and_dot(geom, q, p, np.zeros(3))
+        qd_ref = np.linalg.solve(J, v)
+        _, Jdot = jacobian_and_dot(geom, q, p, qd_ref)
+        qdd_ref = np.linalg.solve(J, a - Jdot @ qd_ref)
+        qd, qdd = joint_rates(geom, q, p, v, a)
+        # both are exact formulas; they differ by rounding only (J's condition number here < 1e3)
+        np.testing.assert_allclose(qd, qd_ref, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(qdd, qdd_ref, rtol=1e-10, atol=1e-10)
