@@ -19,14 +19,29 @@ from .errors import ParameterError
 from .ports import Block, Port, indexed
 
 
+#: The geometry rows (Table 2), shared by every block that uses the Delta's kinematics.
+GEOMETRY_PORTS = (
+    Port("upper_arm", "parameter", "m", 0.175, "Upper arm length L_A (Table 2)", min=1e-6),
+    Port("forearm", "parameter", "m", 0.25, "Forearm length L_B (Table 2)", min=1e-6),
+    Port("base_radius", "parameter", "m", 0.07, "Fixed base radius (Table 2)", min=1e-6),
+    Port("plate_radius", "parameter", "m", 0.09, "Moving plate radius (Table 2)", min=1e-6),
+)
+
+
+def geometry_of(block):
+    """The :class:`DeltaGeometry` of a block that has the :data:`GEOMETRY_PORTS`."""
+    return DeltaGeometry(block.upper_arm, block.forearm, block.base_radius, block.plate_radius)
+
+
+def plate_ports(suffix="", what="Plate position"):
+    """Output rows ``x, y, z`` (+ ``suffix``) of a plate position."""
+    return tuple(Port(f"{c}{suffix}", "output", "m", 0.0, f"{what} {c}") for c in "xyz")
+
+
 class DeltaRobot(Block):
     """Three-arm Delta parallel robot: joint torques in, joint and plate motion out."""
 
-    PORTS = (
-        Port("upper_arm", "parameter", "m", 0.175, "Upper arm length L_A (Table 2)", min=1e-6),
-        Port("forearm", "parameter", "m", 0.25, "Forearm length L_B (Table 2)", min=1e-6),
-        Port("base_radius", "parameter", "m", 0.07, "Fixed base radius (Table 2)", min=1e-6),
-        Port("plate_radius", "parameter", "m", 0.09, "Moving plate radius (Table 2)", min=1e-6),
+    PORTS = GEOMETRY_PORTS + (
         Port("m_upper_arm", "parameter", "kg", 0.046, "Mass of each upper arm (Table 2)", min=0.0),
         Port("m_forearm", "parameter", "kg", 0.082, "Mass of each forearm (Table 2)", min=0.0),
         Port("m_elbow", "parameter", "kg", 0.048, "Mass of each elbow connector (Table 2)", min=0.0),
@@ -48,15 +63,13 @@ class DeltaRobot(Block):
         + indexed("tau_d", "input", unit="N.m", description="Disturbance torque on joint {i} (opposes tau)")
         + indexed("q", "output", unit="rad", description="Angle of joint {i} from the horizontal, down positive")
         + indexed("qd", "output", unit="rad/s", description="Speed of joint {i}")
-        + (Port("x", "output", "m", 0.0, "Plate position x"),
-           Port("y", "output", "m", 0.0, "Plate position y"),
-           Port("z", "output", "m", 0.0, "Plate position z"))
+        + plate_ports()
     )
 
     def _initialize(self, t0, u):
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise ParameterError(f"parameter substeps = {self.substeps!r} is not a whole number >= 1", "substeps")
-        self.geometry = DeltaGeometry(self.upper_arm, self.forearm, self.base_radius, self.plate_radius)
+        self.geometry = geometry_of(self)
         self.inertia = DeltaInertia(
             m_upper_arm=self.m_upper_arm, m_forearm=self.m_forearm, m_elbow=self.m_elbow,
             m_plate=self.m_plate, m_load=self.m_load, forearm_split=self.forearm_split,

@@ -26,7 +26,8 @@ import math
 
 import numpy as np
 
-from .delta_kinematics import DeltaGeometry, inverse_kinematics, joint_rates
+from .delta_kinematics import inverse_kinematics, joint_rates
+from .delta_robot import GEOMETRY_PORTS, geometry_of, plate_ports
 from .errors import ParameterError
 from .ports import Block, Port, indexed
 
@@ -63,23 +64,17 @@ class Trajectory(Block):
         Port("height", "parameter", "m", 0.1, "Parabolic lift h (not in the paper: see module doc)"),
         Port("t_start", "parameter", "s", 0.0, "Time the motion starts", min=0.0),
         Port("t_f", "parameter", "s", 10.0, "Duration of the motion (Table 3)", min=1e-6),
-        Port("upper_arm", "parameter", "m", 0.175, "Upper arm length L_A (Table 2)", min=1e-6),
-        Port("forearm", "parameter", "m", 0.25, "Forearm length L_B (Table 2)", min=1e-6),
-        Port("base_radius", "parameter", "m", 0.07, "Fixed base radius (Table 2)", min=1e-6),
-        Port("plate_radius", "parameter", "m", 0.09, "Moving plate radius (Table 2)", min=1e-6),
-    ) + (
+    ) + GEOMETRY_PORTS + (
         indexed("q_d", "output", unit="rad", description="Desired angle of joint {i}")
         + indexed("qd_d", "output", unit="rad/s", description="Desired speed of joint {i}")
         + indexed("qdd_d", "output", unit="rad/s2", description="Desired acceleration of joint {i}")
-        + (Port("x_d", "output", "m", 0.0, "Desired plate position x"),
-           Port("y_d", "output", "m", 0.0, "Desired plate position y"),
-           Port("z_d", "output", "m", 0.0, "Desired plate position z"))
+        + plate_ports("_d", "Desired plate position")
     )
 
     def _initialize(self, t0, u):
         if self.shape not in SHAPES:
             raise ParameterError(f"parameter shape = {self.shape!r} is not one of {SHAPES}", "shape")
-        self.geometry = DeltaGeometry(self.upper_arm, self.forearm, self.base_radius, self.plate_radius)
+        self.geometry = geometry_of(self)
         # Every point of the path must be reachable: check it now, not mid-run.
         for s in np.linspace(0.0, 1.0, 201):
             inverse_kinematics(self.geometry, self.path(s)[0])
