@@ -137,15 +137,32 @@ def parser():
     return p
 
 
+def _on_sigterm(signum, frame):
+    """SIGTERM: stop the run between two steps, so that it writes what it recorded."""
+    from .master import request_stop
+
+    request_stop("terminated by signal SIGTERM")
+
+
 def main(argv=None):
+    import signal
+
     args = parser().parse_args(argv)
+    try:
+        signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread: leave the handler alone
+        pass
     from components.errors import ComponentError
     from fmus.build import BuildError
 
     from .errors import CosimError
+    from .master import Interrupted
 
     try:
         return args.func(args)
+    except Interrupted as e:
+        print(f"deltacosim: {e}", file=sys.stderr)
+        return 143
     except (CosimError, ComponentError, BuildError) as e:
         print(f"deltacosim: error: {e}", file=sys.stderr)
         return 1

@@ -32,6 +32,19 @@ from .errors import CosimError, FmuError
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 
+# A stop asked for from outside (a signal handler): checked between steps, never inside an
+# FMU's code, so the run ends cleanly and writes what it recorded. Process-wide by nature.
+_stop_request = []
+
+
+def request_stop(reason):
+    """Ask every running master in this process to stop after its current step."""
+    _stop_request.append(reason)
+
+
+class Interrupted(CosimError):
+    """The run was stopped from outside (a signal) between two steps."""
+
 
 class Master:
     """Runs one system from ``start`` to ``stop`` with the fixed step ``step``.
@@ -164,6 +177,8 @@ class Master:
                 self.do_step()
                 for ob in self.observers:
                     ob.observe(self.k, self.time, self.cache)
+                if _stop_request:
+                    raise Interrupted(_stop_request.pop(), time=self.time)
         except BaseException as e:
             error = e
             raise

@@ -107,3 +107,34 @@ def test_export_then_run_the_ssp_archive_and_its_folder(fmu_paths, tmp_path):
         assert r.returncode == 0, r.stderr
         metrics.append(json.loads((out / "metadata.json").read_text())["metrics"])
     assert metrics[0] == metrics[1] == metrics[2]
+
+
+def test_sigterm_midway_keeps_the_results(fmu_paths, tmp_path):
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(SSP_DIR / "helix_pd.ssd"),
+                             "--out", str(tmp_path), "--quiet", "--no-plot"], cwd=REPO,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(2.0)  # well into the 10 s run (it takes several seconds here)
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the run finished before the signal arrived")
+    assert proc.returncode == 143, err
+    assert "terminated by signal SIGTERM" in err
+    meta = json.loads((tmp_path / "metadata.json").read_text())
+    assert meta["completed"] is False and 0 <= meta["stopped_at"] < 10
+    assert (tmp_path / "results.csv").exists()
+
+
+def test_a_broken_fmu_file_is_named(fmu_paths, tmp_path):
+    import shutil
+
+    for f in SSP_DIR.iterdir():
+        shutil.copy(f, tmp_path)
+    (tmp_path / "resources").mkdir()
+    (tmp_path / "resources" / "DcMotor.fmu").write_text("not a zip")
+    r = cli("run", tmp_path / "helix_pd.ssd", "--out", tmp_path / "o", "--quiet")
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert "DcMotor.fmu" in r.stderr and "cannot read FMU" in r.stderr
