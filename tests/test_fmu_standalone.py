@@ -58,6 +58,9 @@ report["modules"] = {m: getattr(sys.modules[m], "__file__", None) for m in ours(
 report["sys_path_head"] = sys.path[:3]
 report["result"] = {n: result[n].tolist() for n in result.dtype.names}
 print(%(mark)r + json.dumps(report))
+# Leave without interpreter finalization: a process with pythonfmu FMUs loaded now and then
+# aborts while shutting down (under load; see README, "Traps"). Everything is printed by now.
+import os; sys.stdout.flush(); os._exit(0)
 ''' % {"ours": OURS, "stop": STOP, "dt": DT, "mark": MARK, "bundle": BUNDLE}
 
 
@@ -207,6 +210,7 @@ for fmu, unzipdir in zip(sys.argv[2::2], sys.argv[3::2]):
 modules = {m: getattr(sys.modules[m], "__file__", None) for m in sorted(sys.modules)
            if m.split(".")[0] in OURS or m.startswith(%(bundle)r)}
 print(%(mark)r + json.dumps({"runs": runs, "modules": modules}))
+import os; sys.stdout.flush(); os._exit(0)  # see CHILD
 ''' % {"ours": OURS, "mark": MARK, "bundle": BUNDLE}
 
 @pytest.fixture(scope="module", params=["clean-importer", "this-venv"])
