@@ -51,7 +51,7 @@ def cmd_run(args):
         result = simulate(args.source, step=args.step, stop=args.stop, algorithm=args.algorithm,
                           parameters=_overrides(args.set), out_dir=out,
                           fmu_dirs=args.fmu_dir or None, in_process=args.in_process,
-                          progress=not args.quiet, plot=not args.no_plot)
+                          progress=not args.quiet, plot=not args.no_plot, every=args.every)
     except BaseException:
         partial = Path(out) / "results.csv"
         if partial.exists():
@@ -64,6 +64,43 @@ def cmd_run(args):
     print(format_metrics(result.metrics))
     for kind, path in result.files.items():
         print(f"{kind}: {path}")
+    return 0
+
+
+def cmd_info(args):
+    """What an FMU offers, or how a system is wired and ordered."""
+    path = Path(args.source)
+    if path.suffix == ".fmu":
+        from .slaves import FmuSlave
+
+        slave = FmuSlave(path.stem, path)
+        md = slave.model_description
+        print(f"{md.modelName}: FMI {md.fmiVersion} co-simulation, by {md.generationTool}")
+        if md.description:
+            print(f"  {md.description}")
+        w = max(len(n) for n in slave.variables)
+        for name, v in slave.variables.items():
+            deps = slave.feedthrough.get(name)
+            ft = f"  <- {', '.join(deps)}" if deps else ""
+            start = "" if v.start is None else f" = {v.start}"
+            print(f"  {v.causality:9} {name:{w}} [{v.unit or '-'}]{start}  {v.description}{ft}")
+        return 0
+    from . import ssp
+    from .run import build_system, default_fmu_dirs
+
+    with ssp.open_ssp(path) as ssd:
+        structure = ssp.read_ssd(ssd)
+        system = build_system(structure, args.fmu_dir or default_fmu_dirs())
+        exp = structure.experiment
+        print(f"{structure.name}: {len(system.slaves)} components, {len(system.links)} connections; "
+              f"{exp.start_time} to {exp.stop_time} s, step {exp.step_size} s, {exp.algorithm}")
+        print("  Gauss-Seidel order: " + " -> ".join(system.gauss_seidel_order))
+        print("  resolved after each step (direct feedthrough): " + ", ".join(system.resolution_order))
+        for name, slave in system.slaves.items():
+            bound = len(system.parameters.get(name, {}))
+            print(f"  {name}: {Path(slave.path).name}, {bound} parameters bound")
+        for link in system.links:
+            print(f"    {link}")
     return 0
 
 
@@ -121,9 +158,15 @@ def parser():
     r.add_argument("--out", type=Path, help="output folder (default: results/<system>)")
     r.add_argument("--fmu-dir", action="append", type=Path, help="where to look for FMUs")
     r.add_argument("--in-process", action="store_true", help="run our components without FMI")
+    r.add_argument("--every", type=int, default=1, metavar="N", help="record every N-th step (default 1)")
     r.add_argument("--no-plot", action="store_true")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_run)
+
+    i = sub.add_parser("info", help="an FMU's variables, or a system's wiring and order")
+    i.add_argument("source", help=".fmu, .ssd, folder or .ssp")
+    i.add_argument("--fmu-dir", action="append", type=Path)
+    i.set_defaults(func=cmd_info)
 
     v = sub.add_parser("validate", help="validate .ssd, .ssv and .fmu files")
     v.add_argument("files", nargs="+")
@@ -184,12 +227,17 @@ def entry():
     """
     try:
         code = main()
+    except BrokenPipeError:  # the reader (head, less) left: not an error of ours
+        code = 0
     except SystemExit as e:
         code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
         if not isinstance(e.code, int) and e.code is not None:
             print(e.code, file=sys.stderr)
-    sys.stdout.flush()
-    sys.stderr.flush()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (BrokenPipeError, ValueError):
+            pass
     os._exit(code or 0)
 
 

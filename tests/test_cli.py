@@ -138,3 +138,21 @@ def test_a_broken_fmu_file_is_named(fmu_paths, tmp_path):
     r = cli("run", tmp_path / "helix_pd.ssd", "--out", tmp_path / "o", "--quiet")
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert "DcMotor.fmu" in r.stderr and "cannot read FMU" in r.stderr
+
+
+def test_info_shows_variables_and_wiring(fmu_paths):
+    r = cli("info", fmu_paths["DcMotor"])
+    assert r.returncode == 0, r.stderr
+    assert "output    u_A" in r.stdout and "<- tau_ref, omega" in r.stdout and "[Ohm] = 3.4" in r.stdout
+    r = cli("info", SSP_DIR / "helix_pd.ssd")
+    assert r.returncode == 0, r.stderr
+    assert ("Gauss-Seidel order: trajectory -> controller -> motor1 -> motor2 -> motor3 -> delta -> disturbance"
+            in r.stdout)
+    assert "controller.tau_1 -> motor1.tau_ref" in r.stdout
+
+
+def test_every_records_a_subsample(fmu_paths, tmp_path):
+    r = cli("run", SSP_DIR / "helix_pd.ssd", "--stop", "0.1", "--every", "10", "--out", tmp_path, "--quiet",
+            "--no-plot")
+    assert r.returncode == 0, r.stderr
+    assert len((tmp_path / "results.csv").read_text().splitlines()) == 1 + 11
