@@ -199,7 +199,17 @@ class FmuSlave:
         self._fmpy("enterInitializationMode")
 
     def exit_initialization_mode(self):
+        """Leave initialization; an error the FMU logged meanwhile fails it, even with fmi2OK.
+
+        (pythonfmu cannot return fmi2Error here without going fatal, so our adapter logs a bad
+        parameter with status error and returns fmi2OK: the run must not start from it.)
+        """
+        seen = len(self.messages)
         self._fmpy("exitInitializationMode")
+        errors = [text for status, text in self.messages[seen:] if status in ("error", "fatal")]
+        if errors:
+            raise FmuError(f"fmi2ExitInitializationMode logged an error: {errors[0]}",
+                           component=self.name, status="error")
 
     def set_start(self, name, value):
         """Set one parameter or start value by name (before or during initialization)."""

@@ -59,10 +59,12 @@ def test_a_run_that_fails_midway_keeps_its_results(fmu_paths, tmp_path):
     (["run", "{ssp}/helix_pd.ssd", "--set", "nobody.K=1"], "no component 'nobody'"),
     (["run", "{ssp}/helix_pd.ssd", "--set", "controller.K_Q=1"], "controller.K_Q"),
     (["run", "{ssp}/helix_pd.ssd", "--step", "0.0003"], "whole number of steps"),
+    (["run", "{ssp}/helix_pd.ssd", "--set", "delta.m_plate=-1"],
+     "'delta': fmi2ExitInitializationMode logged an error: parameter m_plate = -1.0 is below its minimum"),
     (["run", "{ssp}/helix_pd.ssd", "--fmu-dir", "{tmp}"], "FMU 'resources/Trajectory.fmu' not found"),
     (["run", "{bad}"], "bad.ssd"),
     (["validate", "{bad}"], "bad.ssd"),
-], ids=["missing-file", "unknown-component", "unknown-parameter", "fractional-step", "missing-fmu",
+], ids=["missing-file", "unknown-component", "unknown-parameter", "fractional-step", "negative-mass", "missing-fmu",
         "malformed-ssd", "validate-malformed"])
 def test_bad_input_is_one_line_and_a_nonzero_exit(fmu_paths, tmp_path, args, match):
     bad = tmp_path / "bad.ssd"

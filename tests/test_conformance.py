@@ -480,34 +480,42 @@ def _below_min(port):
     return int(port.min) - 1 if port.type == "Integer" else port.min - 1.0
 
 
-@each_fmu
-def test_parameter_below_min_is_refused(name, fmu_paths):
+def _out_of_range_cases():
+    """Every parameter with a physical range, just below its min and just above its max."""
+    cases = []
+    for name, (_, block) in sorted(MODELS.items()):
+        for p in block.PARAMETERS:
+            if p.min is not None:
+                cases.append(pytest.param(name, p.name, _below_min(p), id=f"{name}-{p.name}-below-min"))
+            if p.max is not None:
+                above = int(p.max) + 1 if p.type == "Integer" else p.max + 1.0
+                cases.append(pytest.param(name, p.name, above, id=f"{name}-{p.name}-above-max"))
+    return cases
+
+
+@pytest.mark.parametrize("name,param,value", _out_of_range_cases())
+def test_parameter_out_of_range_is_refused(name, param, value, fmu_paths):
+    # e.g. a negative mass, a zero or negative length, substeps = 0, forearm_split > 1
     block = MODELS[name][1]
-    port = next((p for p in block.PARAMETERS if p.min is not None), None)
-    if port is None:
-        pytest.skip(f"{name} has no parameter with a minimum in its port table")
+    port = next(p for p in block.PARAMETERS if p.name == param)
     slave = _new_slave(name, fmu_paths, "range")
     slave.instantiate()
     pattern = rf"\bparameter {re.escape(port.name)}\b"
     try:
         run = _Run(slave)
         slave.setup_experiment(0.0)
-        slave.set_start(port.name, _below_min(port))
+        slave.set_start(port.name, value)
         slave.enter_initialization_mode()
         run._set_inputs(0)
         # The adapter logs the error at exitInitializationMode but returns fmi2OK (pythonfmu
-        # cannot return fmi2Error from it without going fatal): the FmuError comes from the
-        # first doStep. Either is accepted here.
-        try:
+        # cannot return fmi2Error from it without going fatal); FmuSlave turns the logged
+        # error into an FmuError there. The FMU itself also refuses the first doStep.
+        with pytest.raises(FmuError, match="fmi2ExitInitializationMode logged an error") as info:
             slave.exit_initialization_mode()
-        except FmuError as e:
-            err = e
-        else:
-            with pytest.raises(FmuError) as info:
-                slave.do_step(0.0, H)
-            err = info.value
-        assert re.search(pattern, str(err)), str(err)
-        assert err.status in ("discard", "error")
+        assert re.search(pattern, str(info.value)), str(info.value)
+        with pytest.raises(FmuError) as info:
+            slave.do_step(0.0, H)
+        assert info.value.status == "discard" and re.search(pattern, str(info.value)), str(info.value)
         assert any(re.search(pattern, m) for m in _errors(slave)), slave.messages
         assert not [m for m in slave.messages if m[0] == "fatal"]
         _assert_outputs_finite(run)
