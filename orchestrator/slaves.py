@@ -239,31 +239,24 @@ class FmuSlave:
         ``vrs`` (uint32) and ``values`` (float64, contiguous) must stay allocated; the loop
         writes new values into ``values`` and calls ``push``.
         """
-        fn, n = self._set_real, len(vrs)
-        p_vrs = vrs.ctypes.data_as(ctypes.POINTER(ctypes.c_uint))
-        p_val = values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        keep = (vrs, values)
-
-        def push(time=None, _keep=keep):
-            status = fn(self._component, p_vrs, n, p_val)
-            if status > 1:
-                self._check(status, "fmi2SetReal", time)
-        return push
+        return self._prepared(self._set_real, "fmi2SetReal", vrs, values)
 
     def getter(self, vrs, into):
         """A call ``pull(time)`` doing ``fmi2GetReal(vrs)`` into ``into`` (a contiguous view is fine)."""
-        if not into.flags.c_contiguous or into.dtype != np.float64:
-            raise ValueError("getter needs a contiguous float64 buffer")
-        fn, n = self._get_real, len(vrs)
-        p_vrs = vrs.ctypes.data_as(ctypes.POINTER(ctypes.c_uint))
-        p_val = into.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        keep = (vrs, into)
+        return self._prepared(self._get_real, "fmi2GetReal", vrs, into)
 
-        def pull(time=None, _keep=keep):
-            status = fn(self._component, p_vrs, n, p_val)
+    def _prepared(self, fn, call, vrs, buf):
+        if not buf.flags.c_contiguous or buf.dtype != np.float64 or vrs.dtype != np.uint32:
+            raise ValueError(f"{call} needs uint32 value references and a contiguous float64 buffer")
+        n = len(vrs)
+        p_vrs = vrs.ctypes.data_as(ctypes.POINTER(ctypes.c_uint))
+        p_buf = buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+        def prepared(time=None, _keep=(vrs, buf)):  # _keep: the arrays outlive the pointers
+            status = fn(self._component, p_vrs, n, p_buf)
             if status > 1:
-                self._check(status, "fmi2GetReal", time)
-        return pull
+                self._check(status, call, time)
+        return prepared
 
     def do_step(self, t, h):
         status = self._do_step(self._component, t, h, 1)
