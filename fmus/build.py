@@ -40,35 +40,11 @@ from lxml import etree
 import pythonfmu
 
 from components.ports import Block
+from components.units import SI_UNITS
 
 HERE = Path(__file__).resolve().parent
 COMPONENTS = HERE.parent / "components"
 NOT_SCRIPTS = {"__init__", "adapter", "build"}
-
-#: SI base-unit exponents of every unit a port table may use (FMI 2.0 ``BaseUnit``).
-SI_UNITS = {
-    "1": {},
-    "s": {"s": 1},
-    "m": {"m": 1},
-    "kg": {"kg": 1},
-    "A": {"A": 1},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-    "rad/s2": {"rad": 1, "s": -2},
-    "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2},
-    "kg.m2": {"kg": 1, "m": 2},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
-    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
-    "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1},
-    "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
-    "V.s/rad": {"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1},
-    "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
-    "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
-    "1/s": {"s": -1},
-}
-
 
 class BuildError(RuntimeError):
     """An FMU could not be built or does not validate; the message names the FMU."""
@@ -166,7 +142,7 @@ def complete_model_description(xml_bytes, block):
         typed = sv[0]
         if port.type == "Real":
             if port.unit not in SI_UNITS:
-                raise BuildError(f"{block.__name__}.{port.name}: unit {port.unit!r} is not in fmus.build.SI_UNITS")
+                raise BuildError(f"{block.__name__}.{port.name}: unit {port.unit!r} is not in components.units.SI_UNITS")
             typed.set("unit", port.unit)
             if port.unit not in used_units:
                 used_units.append(port.unit)

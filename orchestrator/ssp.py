@@ -1224,6 +1224,31 @@ def _check_written(root, schema: str, path):
                       for p in problems], path)
 
 
+def _add_units(root, after, tag):
+    """Define, in a ``tag`` element (``ssd:Units``/``ssv:Units``) right after ``after``, every
+    known unit ``root`` names.
+
+    SSP 1.0: a ``unit`` attribute references a unit definition of the file. Units not in
+    :data:`components.units.SI_UNITS` are left undefined (readers here do not require them).
+    """
+    from components.units import SI_UNITS
+
+    names = []
+    for el in root.iter():
+        unit = el.get("unit") if isinstance(el.tag, str) else None
+        if unit and unit not in names and unit in SI_UNITS:
+            names.append(unit)
+    if not names:
+        return
+    units = etree.Element(tag)
+    for name in names:
+        u = etree.SubElement(units, _ssc("Unit"), name=name)
+        base = etree.SubElement(u, _ssc("BaseUnit"))
+        for k, v in SI_UNITS[name].items():
+            base.set(k, str(v))
+    after.addnext(units)
+
+
 def _ssv_element(pset: ParameterSet, nsmap=None):
     root = etree.Element(_ssv("ParameterSet"), nsmap=nsmap)
     root.set("version", "1.0")
@@ -1242,6 +1267,7 @@ def _ssv_element(pset: ParameterSet, nsmap=None):
             v_el.set("value", "true" if p.value else "false")
         else:
             v_el.set("value", p.value)
+    _add_units(root, params, _ssv("Units"))
     return root
 
 
@@ -1344,6 +1370,7 @@ def _ssd_element(system: SystemStructure):
                 etree.SubElement(dc_el, _dc("TrackingError"), name=t.name,
                                  reference=t.reference, actual=t.actual,
                                  displayUnit=t.display_unit, factor=_fmt_double(t.factor))
+    _add_units(root, sys_el, _ssd("Units"))
     return root
 
 

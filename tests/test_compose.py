@@ -23,3 +23,15 @@ def test_parameter_set_refuses_unknown_names():
 
     with pytest.raises(ValueError, match="K_X"):
         compose.parameter_set("x", PD, {"K_X": 1.0})
+
+
+@pytest.mark.parametrize("path", sorted(SSP_DIR.glob("*.ss[dv]")), ids=lambda p: p.name)
+def test_every_unit_a_file_names_is_defined_in_it(path):
+    # SSP 1.0: a unit attribute references a unit definition of the file (ssc:Units).
+    from lxml import etree
+
+    root = etree.parse(str(path)).getroot()
+    ssc = "{http://ssp-standard.org/SSP1/SystemStructureCommon}"
+    defined = {u.get("name") for u in root.iter(f"{ssc}Unit")}
+    used = {el.get("unit") for el in root.iter() if isinstance(el.tag, str) and el.get("unit")}
+    assert used and used <= defined, sorted(used - defined)
