@@ -118,7 +118,7 @@ def test_sigterm_midway_keeps_the_results(fmu_paths, tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(SSP_DIR / "helix_pd.ssd"),
                              "--out", str(tmp_path), "--quiet", "--no-plot"], cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.0)  # well into the 10 s run (it takes several seconds here)
+    time.sleep(1.5)  # into the 10 s run (about 1 s to start, 2.5 s to run here)
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=120)
     if proc.returncode == 0:
