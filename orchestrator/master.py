@@ -46,6 +46,38 @@ class Interrupted(CosimError):
     """The run was stopped from outside (a signal) between two steps."""
 
 
+class _Ports:
+    """One slave's prepared calls: gather and set its inputs, step it, read its outputs."""
+
+    __slots__ = ("push", "pull", "do_step")
+
+    def __init__(self, w, cache):
+        self.do_step = w.slave.do_step
+        if len(w.in_vrs):
+            setter = w.slave.setter(w.in_vrs, w.in_values)
+            src, vals, take = w.in_src, w.in_values, np.take
+            if w.affine:
+                factor, offset = w.in_factor, w.in_offset
+
+                def push(t):
+                    take(cache, src, out=vals)
+                    np.multiply(vals, factor, out=vals)
+                    np.add(vals, offset, out=vals)
+                    setter(t)
+            else:
+                def push(t):
+                    take(cache, src, out=vals)
+                    setter(t)
+            self.push = push
+        else:
+            self.push = _nothing
+        self.pull = w.slave.getter(w.out_vrs, cache[w.out_slice]) if len(w.out_vrs) else _nothing
+
+
+def _nothing(t=None):
+    pass
+
+
 class Master:
     """Runs one system from ``start`` to ``stop`` with the fixed step ``step``.
 
@@ -86,52 +118,44 @@ class Master:
         self._resolve_order = [w[n] for n in system.resolution_order]
         self._instantiated = []
         # Prepared FMI calls: each slave's inputs from its value buffer, its outputs straight
-        # into its slice of the cache (pointers computed once, here).
-        self._push = {n: s.setter(ww.in_vrs, ww.in_values) if len(ww.in_vrs) else None
-                      for n, ww in w.items() for s in (ww.slave,)}
-        self._pull = {n: s.getter(ww.out_vrs, self.cache[ww.out_slice]) if len(ww.out_vrs) else None
-                      for n, ww in w.items() for s in (ww.slave,)}
+        # into its slice of the cache (pointers computed once, here). The loops below run over
+        # tuples of bound callables and arrays: no names or dicts are looked up per step.
+        self._ports = {n: _Ports(ww, self.cache) for n, ww in w.items()}
+        self._step_ports = [self._ports[ww.name] for ww in self._step_order]
+        self._resolve_ports = [self._ports[ww.name] for ww in self._resolve_order]
 
     # -- the inner loop ------------------------------------------------------------------------
 
     def _set_inputs(self, w, t):
-        push = self._push[w.name]
-        if push is not None:
-            vals = w.in_values
-            np.take(self.cache, w.in_src, out=vals)
-            if w.affine:
-                vals *= w.in_factor
-                vals += w.in_offset
-            push(t)
+        self._ports[w.name].push(t)
 
     def _get_outputs(self, w, t):
-        pull = self._pull[w.name]
-        if pull is not None:
-            pull(t)
+        self._ports[w.name].pull(t)
 
     def _resolve(self, t):
-        for w in self._resolve_order:
-            self._set_inputs(w, t)
-            self._get_outputs(w, t)
+        for p in self._resolve_ports:
+            p.push(t)
+            p.pull(t)
 
     def do_step(self):
         """Advance every slave from t_k to t_{k+1}."""
         t, h = self.time, self.step
+        t1 = self.start + (self.k + 1) * h
         if self.algorithm == "gauss-seidel":
-            for w in self._step_order:
-                self._set_inputs(w, t)
-                w.slave.do_step(t, h)
-                self._get_outputs(w, t + h)
+            for p in self._step_ports:
+                p.push(t)
+                p.do_step(t, h)
+                p.pull(t1)
         else:
-            for w in self._step_order:
-                self._set_inputs(w, t)
-            for w in self._step_order:
-                w.slave.do_step(t, h)
-            for w in self._step_order:
-                self._get_outputs(w, t + h)
+            for p in self._step_ports:
+                p.push(t)
+            for p in self._step_ports:
+                p.do_step(t, h)
+            for p in self._step_ports:
+                p.pull(t1)
         self.k += 1
-        self.time = self.start + self.k * h
-        self._resolve(self.time)
+        self.time = t1
+        self._resolve(t1)
 
     # -- life cycle ----------------------------------------------------------------------------
 
