@@ -74,7 +74,7 @@ def test_helix_run_records_every_output(helix_run):
 
 def test_gauss_seidel_and_jacobi_differ_by_one_step_of_delay(fmu_paths):
     # Jacobi gives the motor torque to the mechanics one step (1 ms) later than Gauss-Seidel:
-    # measured 0.1 to 0.6 % on the 2 s RMSE; 2 % bounds it, and the runs must differ.
+    # measured 0.01 to 0.5 % on the 2 s RMSE (joints 3 and 2); 2 % bounds it, and the runs must differ.
     gs = {m.name: m.rmse for m in simulate(HELIX, stop=2.0).metrics}
     ja = {m.name: m.rmse for m in simulate(HELIX, stop=2.0, algorithm="jacobi").metrics}
     for name in gs:
