@@ -3,10 +3,11 @@
 Time is counted in steps, never accumulated: t_k = t0 + k h (libcosim, FMPy's simulateCS).
 
 All outputs of all slaves live in one float64 array, the *output cache*; each slave's outputs
-are one contiguous slice of it, read with one batched ``fmi2GetReal``. Each slave's inputs are
-gathered from the cache with one prepared index array (and an affine transformation where a
-connection has one) and written with one batched ``fmi2SetReal``. No names or dicts are looked
-up in the per-step loop.
+of one type are one contiguous slice of it, read with one batched ``fmi2GetReal`` (or
+``fmi2GetInteger``/``fmi2GetBoolean``, copied into the cache: floats hold both exactly). Each
+slave's inputs of one type are gathered from the cache with one prepared index array (and an
+affine transformation where a Real connection has one) and written with one batched set call.
+No names or dicts are looked up in the per-step loop.
 
 Algorithms (selectable, :data:`ALGORITHMS`):
 
@@ -53,25 +54,41 @@ class _Ports:
 
     def __init__(self, w, cache):
         self.do_step = w.slave.do_step
-        if len(w.in_vrs):
-            setter = w.slave.setter(w.in_vrs, w.in_values)
-            src, vals, take = w.in_src, w.in_values, np.take
-            if w.affine:
-                factor, offset = w.in_factor, w.in_offset
+        pushes = [self._push(w.slave, g, cache) for g in w.inputs]
+        pulls = [w.slave.getter(g.vrs, cache[g.slice], g.type) for g in w.outputs]
+        self.push = _chain(pushes)
+        self.pull = _chain(pulls)
 
-                def push(t):
-                    take(cache, src, out=vals)
-                    np.multiply(vals, factor, out=vals)
-                    np.add(vals, offset, out=vals)
-                    setter(t)
-            else:
-                def push(t):
-                    take(cache, src, out=vals)
-                    setter(t)
-            self.push = push
-        else:
-            self.push = _nothing
-        self.pull = w.slave.getter(w.out_vrs, cache[w.out_slice]) if len(w.out_vrs) else _nothing
+    @staticmethod
+    def _push(slave, g, cache):
+        setter = slave.setter(g.vrs, g.values, g.type)
+        src, vals, take = g.src, g.values, np.take
+        if not g.affine:
+            def push(t):
+                take(cache, src, out=vals)
+                setter(t)
+            return push
+        factor, offset = g.factor, g.offset
+
+        def push_affine(t):
+            take(cache, src, out=vals)
+            np.multiply(vals, factor, out=vals)
+            np.add(vals, offset, out=vals)
+            setter(t)
+        return push_affine
+
+
+def _chain(calls):
+    """One call for a list of calls (the common cases without a loop)."""
+    if not calls:
+        return _nothing
+    if len(calls) == 1:
+        return calls[0]
+
+    def chained(t=None):
+        for c in calls:
+            c(t)
+    return chained
 
 
 def _nothing(t=None):

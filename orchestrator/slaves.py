@@ -233,24 +233,47 @@ class FmuSlave:
         """One batched ``fmi2GetReal`` into ``into`` (convenience; the loop uses :meth:`getter`)."""
         self.getter(vrs, into)(time)
 
-    def setter(self, vrs, values):
-        """A call ``push(time)`` doing ``fmi2SetReal(vrs, values)``, with its pointers prepared.
+    def setter(self, vrs, values, type="Real"):
+        """A call ``push(time)`` setting the variables ``vrs`` of ``type`` from ``values``.
 
-        ``vrs`` (uint32) and ``values`` (float64, contiguous) must stay allocated; the loop
-        writes new values into ``values`` and calls ``push``.
+        ``values`` is a float64 buffer the loop refills before each call; Integer values are
+        rounded and Boolean values are ``value != 0`` (the output cache holds floats). The
+        pointers are prepared here, once; ``vrs`` and ``values`` must stay allocated.
         """
-        return self._prepared(self._set_real, "fmi2SetReal", vrs, values)
+        if type == "Real":
+            return self._prepared(self._set_real, "fmi2SetReal", vrs, values)
+        native = np.zeros(len(vrs), dtype=np.int32)
+        call = self._prepared(self._fmu._functions[f"fmi2Set{type}"], f"fmi2Set{type}", vrs, native)
+        if type == "Integer":
+            def push(time=None):
+                np.rint(values, out=values)
+                native[:] = values
+                call(time)
+        else:
+            def push(time=None):
+                np.not_equal(values, 0.0, out=native, casting="unsafe")
+                call(time)
+        return push
 
-    def getter(self, vrs, into):
-        """A call ``pull(time)`` doing ``fmi2GetReal(vrs)`` into ``into`` (a contiguous view is fine)."""
-        return self._prepared(self._get_real, "fmi2GetReal", vrs, into)
+    def getter(self, vrs, into, type="Real"):
+        """A call ``pull(time)`` reading the variables ``vrs`` of ``type`` into the float64 ``into``."""
+        if type == "Real":
+            return self._prepared(self._get_real, "fmi2GetReal", vrs, into)
+        native = np.zeros(len(vrs), dtype=np.int32)
+        call = self._prepared(self._fmu._functions[f"fmi2Get{type}"], f"fmi2Get{type}", vrs, native)
+
+        def pull(time=None):
+            call(time)
+            into[:] = native
+        return pull
 
     def _prepared(self, fn, call, vrs, buf):
-        if not buf.flags.c_contiguous or buf.dtype != np.float64 or vrs.dtype != np.uint32:
-            raise ValueError(f"{call} needs uint32 value references and a contiguous float64 buffer")
+        if not buf.flags.c_contiguous or vrs.dtype != np.uint32:
+            raise ValueError(f"{call} needs uint32 value references and a contiguous buffer")
+        ctype = {np.dtype(np.float64): ctypes.c_double, np.dtype(np.int32): ctypes.c_int}[buf.dtype]
         n = len(vrs)
         p_vrs = vrs.ctypes.data_as(ctypes.POINTER(ctypes.c_uint))
-        p_buf = buf.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        p_buf = buf.ctypes.data_as(ctypes.POINTER(ctype))
 
         def prepared(time=None, _keep=(vrs, buf)):  # _keep: the arrays outlive the pointers
             status = fn(self._component, p_vrs, n, p_buf)
@@ -337,14 +360,18 @@ class BlockSlave:
     def get_real(self, vrs, into, time=None):
         self.getter(vrs, into)(time)
 
-    def setter(self, vrs, values):
+    def setter(self, vrs, values, type="Real"):
+        if type != "Real":
+            raise ValueError(f"'{self.name}': blocks have Real inputs only")
         pos = np.array([self._in_pos[int(vr)] for vr in vrs], dtype=np.intp)
 
         def push(time=None):
             self.u[pos] = values
         return push
 
-    def getter(self, vrs, into):
+    def getter(self, vrs, into, type="Real"):
+        if type != "Real":
+            raise ValueError(f"'{self.name}': blocks have Real outputs only")
         pos = np.array([self._out_pos[int(vr)] for vr in vrs], dtype=np.intp)
 
         def pull(time=None):

@@ -32,33 +32,70 @@ class Link:
         return f"{self.source}.{self.output} -> {self.target}.{self.input}"
 
 
-class SlaveWiring:
-    """What the per-step loop needs of one slave, as prepared arrays."""
+#: Variable types the master connects: their values travel through the float64 output cache
+#: (Integer and Boolean exactly: every int32 and both booleans are floats).
+CONNECTABLE = ("Real", "Integer", "Boolean")
 
-    def __init__(self, slave, out_names, out_offset):
+
+@dataclass(frozen=True)
+class InputGroup:
+    """A slave's connected inputs of one type, as prepared arrays."""
+
+    type: str
+    names: tuple
+    vrs: np.ndarray      # value references, uint32
+    src: np.ndarray      # their sources' columns in the output cache
+    values: np.ndarray   # float64 buffer the loop fills before each set
+    factor: np.ndarray
+    offset: np.ndarray
+    affine: bool         # any factor != 1 or offset != 0 (Real only)
+
+
+@dataclass(frozen=True)
+class OutputGroup:
+    """A slave's outputs of one type: one batched get into ``slice`` of the output cache."""
+
+    type: str
+    names: tuple
+    vrs: np.ndarray
+    slice: slice
+
+
+class SlaveWiring:
+    """What the per-step loop needs of one slave: its input and output groups, by type."""
+
+    def __init__(self, slave, offset):
         self.slave = slave
         self.name = slave.name
-        self.out_names = tuple(out_names)
-        self.out_vrs = np.array([slave.variables[n].vr for n in out_names], dtype=np.uint32)
-        self.out_slice = slice(out_offset, out_offset + len(out_names))
+        self.outputs = []
+        for t in CONNECTABLE:
+            names = tuple(n for n, v in slave.variables.items() if v.causality == "output" and v.type == t)
+            if names:
+                vrs = np.array([slave.variables[n].vr for n in names], dtype=np.uint32)
+                self.outputs.append(OutputGroup(t, names, vrs, slice(offset, offset + len(names))))
+                offset += len(names)
+        self.out_names = tuple(n for g in self.outputs for n in g.names)
+        self.end = offset
+        self.inputs = []
         self.in_names = ()
-        self.in_vrs = np.zeros(0, dtype=np.uint32)
-        self.in_src = np.zeros(0, dtype=np.intp)
-        self.in_factor = np.zeros(0)
-        self.in_offset = np.zeros(0)
-        self.in_values = np.zeros(0)
-        self.affine = False
         self.has_feedthrough = False
 
     def set_inputs(self, links, column):
-        """Prepare the input arrays from this slave's incoming links."""
-        self.in_names = tuple(l.input for l in links)
-        self.in_vrs = np.array([self.slave.variables[l.input].vr for l in links], dtype=np.uint32)
-        self.in_src = np.array([column[(l.source, l.output)] for l in links], dtype=np.intp)
-        self.in_factor = np.array([l.factor for l in links], dtype=float)
-        self.in_offset = np.array([l.offset for l in links], dtype=float)
-        self.in_values = np.zeros(len(links))
-        self.affine = bool(np.any(self.in_factor != 1.0) or np.any(self.in_offset != 0.0))
+        """Prepare the input groups from this slave's incoming links."""
+        self.inputs = []
+        for t in CONNECTABLE:
+            mine = [l for l in links if self.slave.variables[l.input].type == t]
+            if not mine:
+                continue
+            factor = np.array([l.factor for l in mine], dtype=float)
+            offset = np.array([l.offset for l in mine], dtype=float)
+            self.inputs.append(InputGroup(
+                t, tuple(l.input for l in mine),
+                np.array([self.slave.variables[l.input].vr for l in mine], dtype=np.uint32),
+                np.array([column[(l.source, l.output)] for l in mine], dtype=np.intp),
+                np.zeros(len(mine)), factor, offset,
+                bool(np.any(factor != 1.0) or np.any(offset != 0.0))))
+        self.in_names = tuple(n for g in self.inputs for n in g.names)
         connected = set(self.in_names)
         self.has_feedthrough = any(set(deps) & connected for deps in self.slave.feedthrough.values())
 
@@ -116,11 +153,15 @@ class System:
             else:
                 src = self.slaves[link.source].variables[link.output]
                 dst = self.slaves[link.target].variables[link.input]
+                linear = link.factor != 1.0 or link.offset != 0.0
                 if src.type != dst.type:
                     problems.append(f"{link}: type {src.type} -> {dst.type}")
-                elif src.type != "Real":
-                    problems.append(f"{link}: {src.type} connections are not supported yet (Real only)")
-                elif src.unit and dst.unit and src.unit != dst.unit and link.factor == 1.0 and link.offset == 0.0:
+                elif src.type not in CONNECTABLE:
+                    problems.append(f"{link}: {src.type} connections are not supported yet "
+                                    f"({', '.join(CONNECTABLE)} only)")
+                elif linear and src.type != "Real":
+                    problems.append(f"{link}: linear transformations apply to Real connections, not {src.type}")
+                elif src.unit and dst.unit and src.unit != dst.unit and not linear:
                     problems.append(f"{link}: unit {src.unit} -> {dst.unit} without a conversion")
                 key = (link.target, link.input)
                 if key in fed:
@@ -192,9 +233,9 @@ class System:
         column = {}
         offset = 0
         for comp, slave in self.slaves.items():
-            outs = [n for n, v in slave.variables.items() if v.causality == "output" and v.type == "Real"]
-            self.wiring[comp] = SlaveWiring(slave, outs, offset)
-            for n in outs:
+            w = SlaveWiring(slave, offset)
+            self.wiring[comp] = w
+            for n in w.out_names:
                 column[(comp, n)] = offset
                 self.columns.append(f"{comp}.{n}")
                 offset += 1
