@@ -47,6 +47,9 @@ def cmd_run(args):
     if out is None:
         stem = Path(args.source).stem if Path(args.source).suffix else Path(args.source).name
         out = Path("results") / stem
+    import time
+
+    started = time.time()
     try:
         result = simulate(args.source, step=args.step, stop=args.stop, algorithm=args.algorithm,
                           parameters=_overrides(args.set), out_dir=out,
@@ -54,7 +57,7 @@ def cmd_run(args):
                           progress=not args.quiet, plot=not args.no_plot, every=args.every)
     except BaseException:
         partial = Path(out) / "results.csv"
-        if partial.exists():
+        if partial.exists() and partial.stat().st_mtime >= started - 1.0:  # this run's, not an old one
             print(f"deltacosim: results up to the failure written to {partial} "
                   f"(see {Path(out) / 'metadata.json'})", file=sys.stderr)
         raise

@@ -545,8 +545,14 @@ class _Problem:
         return f"{where}: {self.message}"
 
 
+def _unique(problems):
+    """The problems in order, each once (an .ssv bound by several components is read once each)."""
+    return list(dict.fromkeys(problems))
+
+
 def _error(problems: list[_Problem], path) -> SspError:
     """Build one SspError for the problems (a single problem keeps its component/variable)."""
+    problems = _unique(problems)
     if len(problems) == 1:
         p = problems[0]
         msg = f"line {p.line}: {p.message}" if p.line else p.message
@@ -1188,13 +1194,13 @@ def validate(path) -> list[str]:
     if path.is_file() and path.suffix.lower() not in (".ssp",):
         root = _parse(path, problems)
         if root is None:
-            return [str(p) for p in problems]
+            return [str(p) for p in _unique(problems)]
         is_ssv = root.tag == _ssv("ParameterSet")
     if is_ssv:
         _load_ssv(path, problems)
     else:
         _, problems = _load_ssd(path)
-    return [str(p) for p in problems]
+    return [str(p) for p in _unique(problems)]
 
 
 # --------------------------------------------------------------------------------------------

@@ -158,3 +158,16 @@ def test_every_records_a_subsample(fmu_paths, tmp_path):
             "--no-plot")
     assert r.returncode == 0, r.stderr
     assert len((tmp_path / "results.csv").read_text().splitlines()) == 1 + 11
+
+
+def test_a_run_refused_before_it_starts_does_not_claim_old_results(fmu_paths, tmp_path):
+    import os
+    import time
+
+    r = cli("run", SSP_DIR / "helix_pd.ssd", "--stop", "0.05", "--out", tmp_path, "--quiet", "--no-plot")
+    assert r.returncode == 0, r.stderr
+    old = time.time() - 3600
+    os.utime(tmp_path / "results.csv", (old, old))  # an earlier run's results
+    r = cli("run", SSP_DIR / "helix_pd.ssd", "--set", "nobody.x=1", "--out", tmp_path, "--quiet")
+    assert r.returncode == 1
+    assert "results up to the failure" not in r.stderr
