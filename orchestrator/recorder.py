@@ -14,12 +14,20 @@ class Recorder:
 
     The array is allocated once when the run starts. When the run fails, what was recorded up
     to the failure is kept (``rows``), and :attr:`stopped_at` says where it stopped.
+
+    With ``stream`` (a path), the rows also go to that CSV file as the run goes, a block of
+    ``chunk`` rows at a time, flushed: a process killed outright (a crash inside an FMU, a
+    SIGKILL) still leaves everything up to the last block on disk.
     """
 
-    def __init__(self, every=1):
+    def __init__(self, every=1, stream=None, chunk=1000):
         if every < 1:
             raise ValueError("the recording interval must be at least one step")
         self.every = int(every)
+        self.stream = stream
+        self.chunk = int(chunk)
+        self._file = None
+        self._flushed = 0
         self.columns = ()
         self.data = np.zeros((0, 1))
         self.rows = 0
@@ -32,6 +40,11 @@ class Recorder:
         n_rows = master.n_steps // self.every + 1
         self.data = np.full((n_rows, len(self.columns)), np.nan)
         self.rows = 0
+        self._flushed = 0
+        if self.stream is not None:
+            self._file = open(self.stream, "w")
+            self._file.write(",".join(self.columns) + "\n")
+            self._file.flush()
 
     def observe(self, k, t, cache):
         if k % self.every == 0:
@@ -39,11 +52,22 @@ class Recorder:
             row[0] = t
             row[1:] = cache
             self.rows += 1
+            if self._file is not None and self.rows - self._flushed >= self.chunk:
+                self._flush()
+
+    def _flush(self):
+        np.savetxt(self._file, self.data[self._flushed:self.rows], delimiter=",", fmt="%.17g")
+        self._file.flush()
+        self._flushed = self.rows
 
     def finished(self, master, error):
         self.completed = error is None
         self.error = error
         self.stopped_at = master.time
+        if self._file is not None:
+            self._flush()
+            self._file.close()
+            self._file = None
 
     @property
     def table(self):

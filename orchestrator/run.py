@@ -173,7 +173,10 @@ def simulate(source, *, step=None, stop=None, start=None, algorithm=None, parame
         if stop is None:
             raise SspError("no stop time: give --stop or DefaultExperiment stopTime", path=structure.path)
         system = build_system(structure, fmu_dirs, in_process, parameters)
-        recorder = Recorder(every)
+        if out_dir is not None:
+            out_dir = Path(out_dir)
+            out_dir.mkdir(parents=True, exist_ok=True)
+        recorder = Recorder(every, stream=out_dir / "results.csv" if out_dir is not None else None)
         observers = [recorder]
         if progress:
             observers.append(Progress(True, structure.name))
@@ -187,27 +190,30 @@ def simulate(source, *, step=None, stop=None, start=None, algorithm=None, parame
                             "sha256": hashlib.sha256(Path(s.path).read_bytes()).hexdigest()}
                      for name, s in system.slaves.items() if s.path is not None},
         }
+        if out_dir is not None:
+            # Written now and again at the end: a process killed outright leaves "running"
+            # beside the rows streamed so far.
+            (out_dir / "metadata.json").write_text(json.dumps({**meta, "status": "running"}, indent=2,
+                                                              default=str) + "\n")
         t0 = _time.perf_counter()
         try:
             master.run()
         finally:
             meta["elapsed_s"] = round(_time.perf_counter() - t0, 3)
             meta["completed"] = recorder.completed
+            meta["status"] = "completed" if recorder.completed else "failed"
             meta["stopped_at"] = recorder.stopped_at
             meta["error"] = str(recorder.error) if recorder.error is not None else None
             result = RunResult(structure.name, recorder, tracking_metrics(recorder, exp.tracking), meta)
             meta["metrics"] = result.metrics_dict()
             if out_dir is not None:
-                _write(result, Path(out_dir), exp.tracking, plot)
+                _write(result, out_dir, exp.tracking, plot)
     return result
 
 
 def _write(result, out_dir, tracking, plot):
-    out_dir.mkdir(parents=True, exist_ok=True)
     rec = result.recorder
-    csv = out_dir / "results.csv"
-    rec.write_csv(csv)
-    result.files["csv"] = csv
+    result.files["csv"] = out_dir / "results.csv"  # streamed by the recorder
     if plot and rec.rows > 1 and tracking:
         from .plot import plot_tracking
 

@@ -171,3 +171,22 @@ def test_a_run_refused_before_it_starts_does_not_claim_old_results(fmu_paths, tm
     r = cli("run", SSP_DIR / "helix_pd.ssd", "--set", "nobody.x=1", "--out", tmp_path, "--quiet")
     assert r.returncode == 1
     assert "results up to the failure" not in r.stderr
+
+
+def test_a_killed_run_leaves_the_rows_streamed_so_far(fmu_paths, tmp_path):
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(SSP_DIR / "helix_pd.ssd"),
+                             "--out", str(tmp_path), "--quiet", "--no-plot"], cwd=REPO,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGKILL)  # no handler, no finally: only what is on disk survives
+    proc.wait(timeout=60)
+    meta = json.loads((tmp_path / "metadata.json").read_text())
+    if meta["status"] != "running":
+        pytest.skip("the run finished before the signal arrived")
+    rows = (tmp_path / "results.csv").read_text().splitlines()
+    assert rows[0].startswith("time,")
+    assert (len(rows) - 1) % 1000 == 0  # whole blocks of 1000 rows, each flushed
+    float(rows[-1].split(",")[0])  # the last line is complete
