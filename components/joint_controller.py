@@ -8,7 +8,7 @@ between the mechanics (or the encoder) and the controller's q, qd inputs.
 
 import numpy as np
 
-from .ports import Block, indexed
+from .ports import Block, Port, indexed
 
 _ALL = ("q_d_{i}", "qd_d_{i}", "qdd_d_{i}", "q_{i}", "qd_{i}")
 
@@ -23,10 +23,16 @@ CONTRACT = (
 )
 
 
+#: The torque command limit every joint controller has (the base class clips to it).
+TAU_MAX = Port("tau_max", "parameter", "N.m", 1000.0,
+               "Torque command limit (seed 002 gives none: the default does not bind)", min=0.0)
+
+
 class JointController(Block):
     """Base of the joint-space controllers: unpacks the contract's inputs.
 
-    Subclasses set ``PORTS = <their parameters> + CONTRACT`` and implement :meth:`law`.
+    Subclasses set ``PORTS = <their parameters> + (TAU_MAX,) + CONTRACT`` and implement
+    :meth:`law`.
     Every output may depend on every input: the master treats a controller as direct
     feedthrough, which is what a sampled control law is.
     """

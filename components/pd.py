@@ -8,8 +8,8 @@ about 40 times the paper's Table 4 (mostly the uncompensated gravity load): see 
 
 import numpy as np
 
-from .joint_controller import CONTRACT, JointController
-from .ports import Port, indexed
+from .joint_controller import CONTRACT, TAU_MAX, JointController
+from .ports import indexed
 
 
 class PD(JointController):
@@ -20,8 +20,7 @@ class PD(JointController):
                 description="Proportional gain of joint {i} (seed 002: 18)")
         + indexed("K_D", "parameter", unit="N.m.s/rad", start=1.8, min=0.0,
                   description="Derivative gain of joint {i} (seed 002: 1.8)")
-        + (Port("tau_max", "parameter", "N.m", 1000.0,
-                "Torque command limit (seed 002 gives none: the default does not bind)", min=0.0),)
+        + (TAU_MAX,)
         + CONTRACT
     )
 
