@@ -48,7 +48,7 @@ class BlockAdapter:
         slave.description = (model.__doc__ or model.__name__).strip().splitlines()[0]
         self._block = model()
         self._u = model().start_inputs()
-        self._y = np.array([float(p.start) for p in model.OUTPUTS])
+        self._y = [float(p.start) for p in model.OUTPUTS]  # a list: pythonfmu reads items one by one
         self._time = 0.0
         self._initialized = False  # the block's state matches the parameters and inputs set
         self._in_init = False      # between enter- and exitInitializationMode
@@ -128,13 +128,14 @@ class BlockAdapter:
         except self._error as e:
             self._fail(f"t = {self._time:.6g} s: {e}")
             return False
-        if not math.isfinite(sum(y.tolist())):  # cheaper than np.isfinite(...).all() at this size
+        values = y.tolist()
+        if not math.isfinite(sum(values)):  # cheaper than np.isfinite(...).all() at this size
             bad = np.flatnonzero(~np.isfinite(y))
             if bad.size:  # (else the sum overflowed but every value is finite)
                 name = self._block.OUTPUTS[int(bad[0])].name
                 self._fail(f"t = {self._time:.6g} s: output {name} is not finite")
                 return False
-        self._y[:] = y
+        self._y = values
         self._dirty = False
         return True
 
