@@ -158,6 +158,22 @@ def simulate(source, *, step=None, stop=None, start=None, algorithm=None, parame
         Where to look for FMUs not found beside the system file (default: our build folder).
     in_process : bool
         Run our own components directly, without FMI (same master, same wiring).
+    progress : bool
+        Show a progress bar on stderr.
+    plot : bool
+        Write the tracking-error plot (when ``out_dir`` is given and pairs are declared).
+    every : int
+        Record every ``every``-th step; the metrics use what is recorded.
+
+    Returns
+    -------
+    RunResult
+        With the recorder (the table in memory), the tracking metrics and the metadata.
+
+    Raises
+    ------
+    SspError, ConfigurationError, FmuError, CosimError
+        On bad input or a failed run; with ``out_dir``, what was recorded is on disk first.
     """
     fmu_dirs = default_fmu_dirs() if fmu_dirs is None else list(fmu_dirs)
     with ssp.open_ssp(source) as ssd_path:
