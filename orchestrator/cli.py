@@ -117,6 +117,18 @@ def cmd_validate(args):
             from fmpy.validation import validate_fmu
 
             problems = validate_fmu(str(path))
+        elif path.suffix == ".ssp" or path.is_dir():
+            # the archive's system, its parameter sets and the FMUs it carries
+            with ssp.open_ssp(path) as ssd:
+                from fmpy.validation import validate_fmu
+
+                problems = [f"SystemStructure.ssd: {p}" for p in ssp.validate(ssd)]
+                for member in sorted(Path(ssd).parent.rglob("*")):
+                    rel = member.relative_to(Path(ssd).parent)
+                    if member.suffix == ".ssv":
+                        problems += [f"{rel}: {p}" for p in ssp.validate(member)]
+                    elif member.suffix == ".fmu":
+                        problems += [f"{rel}: {p}" for p in validate_fmu(str(member))]
         else:
             problems = ssp.validate(path)
         for p in problems:
@@ -171,7 +183,7 @@ def parser():
     i.add_argument("--fmu-dir", action="append", type=Path)
     i.set_defaults(func=cmd_info)
 
-    v = sub.add_parser("validate", help="validate .ssd, .ssv and .fmu files")
+    v = sub.add_parser("validate", help="validate .ssd, .ssv, .fmu files and .ssp archives")
     v.add_argument("files", nargs="+")
     v.set_defaults(func=cmd_validate)
 

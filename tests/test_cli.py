@@ -109,6 +109,8 @@ def test_export_then_run_the_ssp_archive_and_its_folder(fmu_paths, tmp_path):
         assert r.returncode == 0, r.stderr
         metrics.append(json.loads((out / "metadata.json").read_text())["metrics"])
     assert metrics[0] == metrics[1] == metrics[2]
+    r = cli("validate", ssp_file, folder)
+    assert r.returncode == 0 and r.stdout.count(": valid") == 2, r.stdout
 
 
 def test_sigterm_midway_keeps_the_results(fmu_paths, tmp_path):
