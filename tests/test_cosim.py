@@ -80,3 +80,23 @@ def test_gauss_seidel_and_jacobi_differ_by_one_step_of_delay(fmu_paths):
     for name in gs:
         assert ja[name] != gs[name]
         assert ja[name] == pytest.approx(gs[name], rel=0.02)
+
+
+def test_parabolic_pd_against_our_recorded_reference(fmu_paths):
+    # Our model's result, recorded 2026-12-13 (Gauss-Seidel, h = 1 ms, 1 s, h_lift = 0.1 m).
+    # Table 5 gives 0.0565 / 0.0716 / 0.0802 deg for PD: not reproduced, as for the helix.
+    run = simulate(SSP_DIR / "parabolic_pd.ssd")
+    assert run.meta["steps"] == 1000
+    recorded = {"joint 1": 1.7930152199678475, "joint 2": 2.370131320104333, "joint 3": 2.7552892154938657}
+    for m in run.metrics:
+        assert m.rmse == pytest.approx(recorded[m.name], rel=1e-9), m.name
+    # the plate ends on the end point, below it by the PD's gravity offset
+    rec = run.recorder
+    assert rec.column("trajectory.x_d")[-1] == pytest.approx(0.05) and rec.column("delta.x")[-1] == pytest.approx(0.05, abs=0.01)
+
+
+def test_payload_is_a_parameter_and_costs_accuracy(fmu_paths):
+    # 0.2 kg on the 0.399 kg plate (Table 8's load): a larger gravity offset under PD on every joint.
+    free = [m.rmse for m in simulate(HELIX, stop=2.0).metrics]
+    loaded = [m.rmse for m in simulate(HELIX, stop=2.0, parameters={"delta.m_load": 0.2}).metrics]
+    assert all(b > 1.1 * a for a, b in zip(free, loaded)), (free, loaded)
