@@ -46,9 +46,8 @@ class Port:
         Physical range; parameters outside it are refused at initialization.
     type : {'Real', 'Integer', 'Boolean', 'String'}
     depends_on : tuple of str, optional
-        Outputs only: the inputs this output depends on directly (direct feedthrough).
-        ``None`` means "on every input" is *not* assumed: an empty tuple is the default,
-        meaning the output depends only on the state.
+        Outputs only: the inputs this output depends on directly (direct feedthrough). The
+        default, an empty tuple, means the output depends on the state and time only.
     """
 
     name: str
