@@ -77,10 +77,6 @@ class Recorder:
     def column(self, name):
         return self.table[:, self.columns.index(name)]
 
-    def write_csv(self, path):
-        """Write the recorded rows as CSV (``time`` then ``component.variable`` columns)."""
-        header = ",".join(self.columns)
-        np.savetxt(path, self.table, delimiter=",", header=header, comments="", fmt="%.17g")
 
 
 class Progress:
