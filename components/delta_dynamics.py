@@ -37,13 +37,12 @@ import math
 import numpy as np
 
 from .delta_kinematics import DeltaGeometry, _fk, _jac
-from .errors import InputError, ParameterError
+from .errors import InputError, ParameterError, require_number
 
 __all__ = ["DeltaGeometry", "DeltaInertia", "dynamics_terms", "forward_dynamics",
            "inverse_dynamics", "kinetic_energy", "potential_energy", "state_derivative"]
 
 
-_NUMBER = (int, float, np.integer, np.floating)
 
 
 @dataclass(frozen=True)
@@ -91,14 +90,12 @@ class DeltaInertia:
 
     def __post_init__(self):
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, _NUMBER):
-                raise ParameterError(f"{f.name} must be a number, got {value!r}", f.name)
+            value = require_number(f.name, getattr(self, f.name))
             if not math.isfinite(value):
                 raise ParameterError(f"{f.name} must be finite, got {value!r}", f.name)
             if value < 0.0:
                 raise ParameterError(f"{f.name} must be non-negative, got {value!r}", f.name)
-            object.__setattr__(self, f.name, float(value))
+            object.__setattr__(self, f.name, value)
         if not self.m_plate > 0.0:
             raise ParameterError(f"m_plate must be positive, got {self.m_plate!r}", "m_plate")
         if self.forearm_split > 1.0:

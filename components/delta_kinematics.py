@@ -38,7 +38,7 @@ import math
 
 import numpy as np
 
-from .errors import InputError, ParameterError, WorkspaceError
+from .errors import InputError, ParameterError, require_number, WorkspaceError
 
 #: Azimuths of the three arm planes, rad.
 ARM_AZIMUTHS = (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)
@@ -52,7 +52,6 @@ _ARMS = tuple(zip(_COS_PHI, _SIN_PHI))
 _SINGULAR_RTOL = 1e-10
 
 
-_NUMBER = (int, float, np.integer, np.floating)
 
 
 @dataclass(frozen=True)
@@ -83,13 +82,11 @@ class DeltaGeometry:
 
     def __post_init__(self):
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, _NUMBER):
-                raise ParameterError(f"{f.name} must be a number, got {value!r}", f.name)
+            value = require_number(f.name, getattr(self, f.name))
             if not (math.isfinite(value) and value > 0.0):
                 raise ParameterError(f"{f.name} must be a finite positive length, got {value!r}",
                                      f.name)
-            object.__setattr__(self, f.name, float(value))
+            object.__setattr__(self, f.name, value)
 
 
 def _vec3(v, name):

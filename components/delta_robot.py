@@ -84,20 +84,17 @@ class DeltaRobot(Block):
     def output(self, t, u):
         return np.concatenate((self.state, self.plate))
 
-    def derivative(self, x, tau):
-        return state_derivative(self.geometry, self.inertia, x, tau)
-
     def advance(self, t, h, u):
         tau = u[0:3] - u[3:6]
         n = int(self.substeps)
         dt = h / n
         x = self.state
-        f = self.derivative
+        f, geom, inertia = state_derivative, self.geometry, self.inertia
         for _ in range(n):
-            k1 = f(x, tau)
-            k2 = f(x + 0.5 * dt * k1, tau)
-            k3 = f(x + 0.5 * dt * k2, tau)
-            k4 = f(x + dt * k3, tau)
+            k1 = f(geom, inertia, x, tau)
+            k2 = f(geom, inertia, x + 0.5 * dt * k1, tau)
+            k3 = f(geom, inertia, x + 0.5 * dt * k2, tau)
+            k4 = f(geom, inertia, x + dt * k3, tau)
             x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         self.state = x
         self._update_plate()

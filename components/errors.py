@@ -23,3 +23,15 @@ class InputError(ComponentError):
 
 class WorkspaceError(ComponentError):
     """A Cartesian point the Delta robot cannot reach, or a singular configuration."""
+
+
+def require_number(name, value):
+    """``value`` as a float, or :class:`ParameterError` naming ``name`` if it is not a number.
+
+    Booleans are refused (``True`` is an ``int`` to Python, not a length or a mass).
+    """
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(f"{name} must be a number, got {value!r}", name)
+    return float(value)

@@ -102,6 +102,12 @@ def fmu_models():
     return found
 
 
+def block_of(model_name):
+    """The :class:`components.ports.Block` behind our FMU ``model_name``, or None if not ours."""
+    entry = fmu_models().get(model_name)
+    return entry[1] if entry else None
+
+
 def _source_hash(module):
     h = hashlib.sha256(pythonfmu.__version__.encode())
     files = [HERE / f"{module}.py", HERE / "adapter.py", HERE / "build.py"] + sorted(COMPONENTS.rglob("*.py"))

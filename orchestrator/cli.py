@@ -5,7 +5,6 @@ and a non-zero exit: 1 for a failed run or bad input, 2 for bad usage (argparse)
 """
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -108,20 +107,18 @@ def cmd_info(args):
 
 
 def cmd_validate(args):
+    from fmpy.validation import validate_fmu
+
     from . import ssp
 
     bad = 0
     for f in args.files:
         path = Path(f)
         if path.suffix == ".fmu":
-            from fmpy.validation import validate_fmu
-
             problems = validate_fmu(str(path))
         elif path.suffix == ".ssp" or path.is_dir():
             # the archive's system, its parameter sets and the FMUs it carries
             with ssp.open_ssp(path) as ssd:
-                from fmpy.validation import validate_fmu
-
                 problems = [f"SystemStructure.ssd: {p}" for p in ssp.validate(ssd)]
                 for member in sorted(Path(ssd).parent.rglob("*")):
                     rel = member.relative_to(Path(ssd).parent)
@@ -233,13 +230,11 @@ def main(argv=None):
 
 
 def entry():
-    """Console-script entry: run :func:`main`, then leave without interpreter finalization.
+    """Console-script entry: run :func:`main`, then leave without interpreter finalization
+    (:func:`orchestrator.slaves.leave_process`: with pythonfmu FMUs loaded, shutdown now and
+    then aborts after a run that has finished and written everything)."""
+    from .slaves import leave_process
 
-    With pythonfmu FMUs loaded, the process now and then aborts while the interpreter shuts
-    down ("corrupted double-linked list": a race in the FMU runtime's teardown, seen here after
-    runs that had finished and written everything). Every file is closed and every stream
-    flushed by then, so the process exits at once with the command's own status.
-    """
     try:
         code = main()
     except BrokenPipeError:  # the reader (head, less) left: not an error of ours
@@ -248,12 +243,7 @@ def entry():
         code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
         if not isinstance(e.code, int) and e.code is not None:
             print(e.code, file=sys.stderr)
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (BrokenPipeError, ValueError):
-            pass
-    os._exit(code or 0)
+    leave_process(code or 0)
 
 
 if __name__ == "__main__":

@@ -131,23 +131,15 @@ class Master:
         self.time = self.start
         w = system.wiring
         order = system.gauss_seidel_order if algorithm == "gauss-seidel" else tuple(system.slaves)
-        self._step_order = [w[n] for n in order]
-        self._resolve_order = [w[n] for n in system.resolution_order]
         self._instantiated = []
         # Prepared FMI calls: each slave's inputs from its value buffer, its outputs straight
         # into its slice of the cache (pointers computed once, here). The loops below run over
-        # tuples of bound callables and arrays: no names or dicts are looked up per step.
+        # lists of these: no names or dicts are looked up per step.
         self._ports = {n: _Ports(ww, self.cache) for n, ww in w.items()}
-        self._step_ports = [self._ports[ww.name] for ww in self._step_order]
-        self._resolve_ports = [self._ports[ww.name] for ww in self._resolve_order]
+        self._step_ports = [self._ports[n] for n in order]
+        self._resolve_ports = [self._ports[n] for n in system.resolution_order]
 
     # -- the inner loop ------------------------------------------------------------------------
-
-    def _set_inputs(self, w, t):
-        self._ports[w.name].push(t)
-
-    def _get_outputs(self, w, t):
-        self._ports[w.name].pull(t)
 
     def _resolve(self, t):
         for p in self._resolve_ports:
@@ -187,18 +179,18 @@ class Master:
                 slave.set_start(var, value)
         for slave in system.slaves.values():
             slave.enter_initialization_mode()
-        wirings = list(system.wiring.values())
+        ports = list(self._ports.values())
         # Outputs in dependency order: every slave's, then those with feedthrough again in
         # order; then every input from them, so that initialization ends consistent.
-        for w in wirings:
-            self._get_outputs(w, self.start)
+        for p in ports:
+            p.pull(self.start)
         self._resolve(self.start)
-        for w in wirings:
-            self._set_inputs(w, self.start)
+        for p in ports:
+            p.push(self.start)
         for slave in system.slaves.values():
             slave.exit_initialization_mode()
-        for w in wirings:
-            self._get_outputs(w, self.start)
+        for p in ports:
+            p.pull(self.start)
         self._resolve(self.start)
 
     def run(self):

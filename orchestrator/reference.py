@@ -13,19 +13,24 @@ mechanics sees the motor torque at t_{k+1} and the disturbance at t_k.
 """
 
 from dataclasses import dataclass
+from pathlib import PurePosixPath
 
 import numpy as np
 
 from . import ssp
+from .errors import SspError
 
 
 def _blocks(structure):
-    from fmus.build import fmu_models
+    """Each component's block, by the name of its FMU (ours are named after their model)."""
+    from fmus.build import block_of
 
-    by_fmu = {f"{name}.fmu": model for name, (_, model) in fmu_models().items()}
     blocks = {}
     for comp in structure.components:
-        cls = by_fmu[comp.source.rsplit("/", 1)[-1]]
+        cls = block_of(PurePosixPath(comp.source).stem)
+        if cls is None:
+            raise SspError(f"the reference runs our own components only, not {comp.source}",
+                           path=structure.path, component=comp.name)
         blocks[comp.name] = cls(**comp.parameters())
     return blocks
 

@@ -59,14 +59,14 @@ def make_slave(structure, component, fmu_dirs, in_process=False):
     if not in_process:
         return FmuSlave(component.name, path)
     from fmpy import read_model_description
-    from fmus.build import fmu_models
+    from fmus.build import block_of
 
     model_name = read_model_description(str(path), validate=False).modelName
-    models = fmu_models()
-    if model_name not in models:
+    block = block_of(model_name)
+    if block is None:
         raise SspError(f"in-process mode runs our own FMUs only; {path.name} ({model_name}) is not one",
                        path=structure.path, component=component.name)
-    slave = BlockSlave(component.name, models[model_name][1])
+    slave = BlockSlave(component.name, block)
     slave.path = path
     return slave
 
@@ -124,6 +124,10 @@ class RunResult:
 
     def metrics_dict(self):
         return {m.name: {"rmse": m.rmse, "peak": m.peak, "unit": m.unit} for m in self.metrics}
+
+
+def _sha256(path):
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def _versions():
@@ -203,7 +207,7 @@ def simulate(source, *, step=None, stop=None, start=None, algorithm=None, parame
             "in_process": in_process, "gauss_seidel_order": list(system.gauss_seidel_order),
             "parameter_overrides": dict(parameters or {}), "versions": _versions(),
             "fmus": {name: {"path": str(s.path), "generation_tool": s.generation_tool,
-                            "sha256": hashlib.sha256(Path(s.path).read_bytes()).hexdigest()}
+                            "sha256": s.sha256 or _sha256(s.path)}
                      for name, s in system.slaves.items() if s.path is not None},
         }
         if out_dir is not None:

@@ -55,7 +55,7 @@ _CALLBACKS = []
 
 
 def _extract(path):
-    """Unzip ``path`` once per content; return ``(unzip dir, model description)``."""
+    """Unzip ``path`` once per content; return ``(unzip dir, model description, sha256)``."""
     global _TMP
     from fmpy import extract, read_model_description
 
@@ -76,7 +76,26 @@ def _extract(path):
         if md.fmiVersion != "2.0":
             raise FmuError(f"FMI version {md.fmiVersion} is not supported (FMI 2.0 only)", path=path)
         _EXTRACTED[digest] = (unzipdir, md)
-    return _EXTRACTED[digest]
+    return _EXTRACTED[digest] + (digest,)
+
+
+def leave_process(code=0):
+    """Exit at once with ``code``, after flushing stdout and stderr, without finalization.
+
+    With pythonfmu FMUs loaded, the interpreter now and then aborts while it shuts down
+    ("corrupted double-linked list"; seen here, and reported open upstream as PythonFMU issue
+    228), which would replace a finished command's status with 134. Call this only once every
+    file is written and closed.
+    """
+    import os
+    import sys
+
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (BrokenPipeError, ValueError):
+            pass
+    os._exit(code)
 
 
 def fmu_variables(md):
@@ -120,7 +139,7 @@ class FmuSlave:
 
         self.name = name
         self.path = Path(path)
-        self.unzipdir, self.model_description = _extract(self.path)
+        self.unzipdir, self.model_description, self.sha256 = _extract(self.path)
         md = self.model_description
         self.variables, self.feedthrough = fmu_variables(md)
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self.unzipdir,
@@ -309,6 +328,7 @@ class BlockSlave:
         self.name = name
         self.block_class = block_class
         self.path = None
+        self.sha256 = None
         self.generation_tool = "in-process"
         self.variables = {}
         for vr, p in enumerate(block_class.PORTS):

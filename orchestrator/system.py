@@ -75,9 +75,7 @@ class SlaveWiring:
                 self.outputs.append(OutputGroup(t, names, vrs, slice(offset, offset + len(names))))
                 offset += len(names)
         self.out_names = tuple(n for g in self.outputs for n in g.names)
-        self.end = offset
         self.inputs = []
-        self.in_names = ()
         self.has_feedthrough = False
 
     def set_inputs(self, links, column):
@@ -95,8 +93,7 @@ class SlaveWiring:
                 np.array([column[(l.source, l.output)] for l in mine], dtype=np.intp),
                 np.zeros(len(mine)), factor, offset,
                 bool(np.any(factor != 1.0) or np.any(offset != 0.0))))
-        self.in_names = tuple(n for g in self.inputs for n in g.names)
-        connected = set(self.in_names)
+        connected = {n for g in self.inputs for n in g.names}
         self.has_feedthrough = any(set(deps) & connected for deps in self.slave.feedthrough.values())
 
 

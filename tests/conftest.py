@@ -32,14 +32,10 @@ def pytest_sessionfinish(session, exitstatus):
 def pytest_unconfigure(config):
     """Leave without interpreter finalization once pytest has reported everything.
 
-    With pythonfmu FMUs loaded, the process now and then aborts during interpreter shutdown
-    (a race in the FMU runtime's teardown, "corrupted double-linked list", seen here), which
-    would turn a green run into exit code 134. The report is printed and flushed by now.
+    See :func:`orchestrator.slaves.leave_process`: the abort at shutdown with pythonfmu FMUs
+    loaded would turn a green run into exit code 134.
     """
-    import os
-    import sys
-
     if "status" in _EXIT and not hasattr(config, "workerinput"):
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(_EXIT["status"])
+        from orchestrator.slaves import leave_process
+
+        leave_process(_EXIT["status"])

@@ -9,6 +9,12 @@ import pytest
 from conftest import REPO, SSP_DIR
 
 
+def start_helix_run(out, **popen):
+    """The full helix run in a child process, to be signalled midway."""
+    return subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(SSP_DIR / "helix_pd.ssd"),
+                             "--out", str(out), "--quiet", "--no-plot"], cwd=REPO, **popen)
+
+
 def cli(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "orchestrator.cli", *map(str, args)], cwd=cwd or REPO,
                           capture_output=True, text=True, timeout=600)
@@ -117,9 +123,7 @@ def test_sigterm_midway_keeps_the_results(fmu_paths, tmp_path):
     import signal
     import time
 
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(SSP_DIR / "helix_pd.ssd"),
-                             "--out", str(tmp_path), "--quiet", "--no-plot"], cwd=REPO,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = start_helix_run(tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(1.5)  # into the 10 s run (about 1 s to start, 2.5 s to run here)
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=120)
@@ -179,9 +183,7 @@ def test_a_killed_run_leaves_the_rows_streamed_so_far(fmu_paths, tmp_path):
     import signal
     import time
 
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(SSP_DIR / "helix_pd.ssd"),
-                             "--out", str(tmp_path), "--quiet", "--no-plot"], cwd=REPO,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = start_helix_run(tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     time.sleep(2.0)
     proc.send_signal(signal.SIGKILL)  # no handler, no finally: only what is on disk survives
     proc.wait(timeout=60)

@@ -163,12 +163,12 @@ class LibcosimOrder(Master):
 
     def do_step(self):
         t, h = self.time, self.step
-        for w in self._step_order:
-            self._set_inputs(w, t)
-        for w in self._step_order:
-            w.slave.do_step(t, h)
-        for w in self._step_order:
-            self._get_outputs(w, t + h)  # read with the inputs of t_k; no resolution
+        for p in self._step_ports:
+            p.push(t)
+        for p in self._step_ports:
+            p.do_step(t, h)
+        for p in self._step_ports:
+            p.pull(t + h)  # read with the inputs of t_k; no resolution
         self.k += 1
         self.time = self.start + self.k * h
 
