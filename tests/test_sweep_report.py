@@ -138,7 +138,11 @@ def test_the_report_renders_in_a_headless_browser(study_dir, tmp_path):
     study, out = study_dir
     report = write_report(out, study)
     shot = tmp_path / "report.png"
+    # The background-networking flags keep Chromium from calling out: these machines have no
+    # network, and its refused connections slow every start.
     subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+                    "--disable-quic", "--no-first-run", "--disable-background-networking",
+                    "--disable-component-update", "--disable-sync",
                     f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1280,2600",
                     f"--screenshot={shot}", report.as_uri()],
                    check=True, capture_output=True, timeout=120)
