@@ -193,12 +193,25 @@ def _unsafe_member(name):
 
 def resolve_source(source, plugin=NO_PLUGIN):
     """``source`` if it names a file or folder, else the plugin's system of that name (a shipped
-    experiment: ``deltacosim run helix_pd``), else ``source`` unchanged (reported missing later)."""
+    experiment: ``deltacosim run helix_pd``), else ``source`` unchanged (reported missing later).
+
+    Raises
+    ------
+    SspError
+        If ``source`` is a bare name (no folder, no suffix) that is neither a file or folder nor
+        a system the plugin knows.
+    """
     text = str(source)
     if Path(text).exists() or "/" in text or "\\" in text:
         return source
     found = plugin.resolve_system(text)
-    return found if found is not None else source
+    if found is not None:
+        return found
+    if plugin is not NO_PLUGIN and text and not Path(text).suffix:
+        # a bare name: the user meant an experiment, so say that there is none of that name
+        raise SspError("no such file or folder, and no shipped experiment of that name (`list` shows them)",
+                       path=text)
+    return source
 
 
 def resolve_fmu(structure, component, fmu_dirs, plugin=NO_PLUGIN):
