@@ -26,12 +26,20 @@ def test_mechanics_substeps_do_not_change_the_result(fmu_paths):
 
 def test_communication_step_convergence(fmu_paths):
     # The controller and the zero-order holds are sampled at the communication step, so the
-    # result moves with h. Halving h should about halve the change (first order in h):
-    # measured here (2026-12-13) the ratio of successive changes is 1.98 / 1.99 / 1.99.
+    # result moves with h: r(h) = r0 + a h + b h^2 + ... For successive halvings the ratio of
+    # the changes d1 / d2 = (a h/2 + 3 b h^2/4) / (a h/4 + 3 b h^2/16) is 2 where the first-order
+    # term leads and 4 where it vanishes; terms of opposite sign and higher order move it off
+    # that range, by up to a quarter here (bounds 1.5 and 5).
+    # Measured (2026-12-21, per-degree gains, 0.5 ms experiment): the joint RMSEs 1.82, 2.17,
+    # 2.18 (first order, as the sampled PD makes them); the plate's x, y 2.06, 2.12, and z 4.12:
+    # the first-order term of the plate's height nearly vanishes, so it converges at second order.
     r1, r2, r4 = (rmse(step=h) for h in (1e-3, 5e-4, 2.5e-4))
     d1, d2 = np.abs(r1 - r2), np.abs(r2 - r4)
     assert np.all(d2 < d1)
-    assert np.all((d1 / d2 > 1.5) & (d1 / d2 < 3.0)), d1 / d2
+    ratio = d1 / d2
+    assert np.all((ratio > 1.5) & (ratio < 5.0)), ratio
+    # the joints: first order, the ratio within a quarter of 2 (the quarter as above)
+    assert np.all((ratio[:3] > 1.5) & (ratio[:3] < 2.5)), ratio[:3]
 
 
 def test_cosimulation_against_the_whole_loop_at_four_steps(fmu_paths):
