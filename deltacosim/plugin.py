@@ -100,6 +100,11 @@ class DeltaPlugin(Plugin):
         path = SSP_DIR / f"{name}.ssd"
         return path if path.is_file() else None
 
+    def system_names(self):
+        from .experiments import SSP_DIR
+
+        return sorted(p.stem for p in SSP_DIR.glob("*.ssd"))
+
     def in_process_slave(self, name, fmu_path, model_description):
         from fmus.build import block_of
         from fmus.inprocess import BlockSlave

@@ -43,6 +43,10 @@ class Plugin:
         """
         return None
 
+    def system_names(self):
+        """The names :meth:`resolve_system` knows (for a close match when one is mistyped)."""
+        return ()
+
     def in_process_slave(self, name, fmu_path, model_description):
         """A slave running the FMU's model in-process without FMI, or None if there is none.
 

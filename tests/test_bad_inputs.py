@@ -343,7 +343,10 @@ CASES = [
     # system files
     ("ssd-missing", ["run", "nothing.ssd"], "nothing.ssd: file not found"),
     ("name-unknown", ["run", "helix_pdd"],
-     "helix_pdd: no such file or folder, and no shipped experiment of that name (`list` shows them)"),
+     "helix_pdd: no such file or folder, and no shipped experiment of that name (`list` shows them); "
+     "did you mean 'helix_pd'?"),
+    ("name-far-from-any", ["run", "zzzz"],
+     "zzzz: no such file or folder, and no shipped experiment of that name (`list` shows them)"),
     ("ssd-not-xml", ["run", "not_xml.ssd"],
      "not_xml.ssd: line 1: not well-formed XML: Start tag expected, '<' not found, line 1, column 1"),
     ("ssd-not-schema-valid", ["run", "not_schema.ssd"],
