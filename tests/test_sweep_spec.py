@@ -13,7 +13,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from orchestrator.plugin import NO_PLUGIN
+from orchestrator.plugin import NO_PLUGIN, Plugin
 from orchestrator.study.cases import case_id, draw, expand
 from orchestrator.study.spec import StudyError, parse_study, read_study
 
@@ -36,7 +36,7 @@ experiments = ["{ssd}"]
 """
 
 
-class Named:
+class Named(Plugin):
     """A plugin that resolves the shipped experiments by name, as the Delta plugin does."""
 
     name = "test"
@@ -47,6 +47,9 @@ class Named:
     def resolve_system(self, name):
         p = SSP_DIR / f"{name}.ssd"
         return p if p.is_file() else None
+
+    def system_names(self):
+        return sorted(p.stem for p in SSP_DIR.glob("*.ssd"))
 
     def fmu_dirs(self):
         return self._dirs
@@ -341,6 +344,12 @@ def test_unknown_components_and_variables_are_refused_before_anything_runs(tmp_p
         experiments = ["helix_nothing"]
     """)
     with pytest.raises(StudyError, match="experiment 'helix_nothing': the plugin \\(test\\) knows no experiment"):
+        expand(read_study(path), plugin)
+    path = study_file(tmp_path, """
+        [study]
+        experiments = ["helix_pdd"]
+    """)
+    with pytest.raises(StudyError, match="knows no experiment of that name \\(did you mean 'helix_pd'\\?\\)"):
         expand(read_study(path), plugin)
     with pytest.raises(StudyError, match="knows no experiment"):
         expand(read_study(path), NO_PLUGIN)
