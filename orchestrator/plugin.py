@@ -47,6 +47,13 @@ class Plugin:
         """The names :meth:`resolve_system` knows (for a close match when one is mistyped)."""
         return ()
 
+    def closest_system_name(self, name):
+        """The known system name closest to a mistyped ``name`` (difflib's ratio >= 0.6), or None."""
+        import difflib
+
+        close = difflib.get_close_matches(name, self.system_names(), n=1)
+        return close[0] if close else None
+
     def in_process_slave(self, name, fmu_path, model_description):
         """A slave running the FMU's model in-process without FMI, or None if there is none.
 

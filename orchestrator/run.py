@@ -209,8 +209,8 @@ def resolve_source(source, plugin=NO_PLUGIN):
         return found
     if plugin is not NO_PLUGIN and text and not Path(text).suffix:
         # a bare name: the user meant an experiment, so say that there is none of that name
-        close = difflib.get_close_matches(text, plugin.system_names(), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        close = plugin.closest_system_name(text)
+        hint = f"; did you mean {close!r}?" if close else ""
         raise SspError("no such file or folder, and no shipped experiment of that name "
                        f"(`list` shows them){hint}", path=text)
     return source

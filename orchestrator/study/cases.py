@@ -39,7 +39,6 @@ the others; a case whose system file, values or settings changed gets a new id a
 (The FMUs' contents are not in the id: after rebuilding FMUs, run the study with ``--fresh``.)
 """
 
-import difflib
 import hashlib
 import itertools
 import json
@@ -133,8 +132,8 @@ def resolve_experiment(label, study_dir, plugin):
     else:
         found = plugin.resolve_system(label)
         if found is None:
-            close = difflib.get_close_matches(label, plugin.system_names(), n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            close = plugin.closest_system_name(label)
+            hint = f" (did you mean {close!r}?)" if close else ""
             raise StudyError(f"experiment '{label}': the plugin ({plugin.name}) knows no experiment of that name"
                              f"{hint}; give a system file (.ssd, .ssp or a folder) instead")
         path, name = Path(found), label
