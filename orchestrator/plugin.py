@@ -8,6 +8,8 @@ its own commands, its figures, and the errors its code raises on bad data. Witho
 master is complete for any FMU (``python -m orchestrator run SYSTEM.ssd``).
 """
 
+import difflib
+
 
 class Plugin:
     """What a domain adds to the generic master. Every method has a neutral default."""
@@ -49,8 +51,6 @@ class Plugin:
 
     def closest_system_name(self, name):
         """The known system name closest to a mistyped ``name`` (difflib's ratio >= 0.6), or None."""
-        import difflib
-
         close = difflib.get_close_matches(name, self.system_names(), n=1)
         return close[0] if close else None
 

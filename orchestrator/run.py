@@ -199,7 +199,7 @@ def resolve_source(source, plugin=NO_PLUGIN):
     ------
     SspError
         If ``source`` is a bare name (no folder, no suffix) that is neither a file or folder nor
-        a system the plugin knows.
+        one of the systems the plugin names (a plugin naming none leaves it to be reported missing).
     """
     text = str(source)
     if Path(text).exists() or "/" in text or "\\" in text:
@@ -207,8 +207,8 @@ def resolve_source(source, plugin=NO_PLUGIN):
     found = plugin.resolve_system(text)
     if found is not None:
         return found
-    if plugin is not NO_PLUGIN and text and not Path(text).suffix:
-        # a bare name: the user meant an experiment, so say that there is none of that name
+    if text and not Path(text).suffix and plugin.system_names():
+        # a bare name, and the plugin has named systems: the user meant one of them
         close = plugin.closest_system_name(text)
         hint = f"; did you mean {close!r}?" if close else ""
         raise SspError("no such file or folder, and no shipped experiment of that name "
